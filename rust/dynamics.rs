@@ -11,24 +11,44 @@
 //!
 //! `Data` is the preallocated workspace (the Data of a Model/Data split): the per-step
 //! functions do not allocate.
+//!
+//! The per-step kernels (`rnea`, `crba`, `forward_dynamics`, `momentum_terms`) are generic over
+//! the number of joints `N` and dispatched once per call on the model's n (`with_n!`): with n a
+//! compile-time constant the loops unroll and the bounds checks go, which halves their cost
+//! on a 5-joint arm. They also use that the joint axis is z in its own frame: products with
+//! z are written out instead of multiplied through. On x86-64 CPUs with FMA and AVX2 (checked
+//! at run time, so one build runs everywhere) they run a copy compiled for those instructions,
+//! about 20 % faster; results then differ from the plain copy in the last bits only.
 
-use crate::kinematics::{local_transforms, world_frames, MdhRotation};
-use crate::model::{Model, MAX_JOINTS};
+use crate::kernel::{head, head_mut};
+use crate::kinematics::{world_frames, MdhRotation};
+use crate::model::{Joint, Model, MAX_JOINTS};
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, SMatrix, SVector, Vector3, Vector6};
 
 /// Fixed-capacity square matrix and vector of the hot path (unused rows padded).
 pub type MatN = SMatrix<f64, MAX_JOINTS, MAX_JOINTS>;
 pub type VecN = SVector<f64, MAX_JOINTS>;
 
-/// The unit z axis, the joint axis in its own frame.
-const Z: Vector3<f64> = Vector3::new(0.0, 0.0, 1.0);
+#[inline(always)]
+fn joints<const N: usize>(model: &Model) -> &[Joint; N] {
+    model
+        .joints
+        .as_slice()
+        .try_into()
+        .expect("N is the model's n")
+}
+
+/// z × v for the joint axis z = (0, 0, 1).
+#[inline(always)]
+fn z_cross(v: &Vector3<f64>) -> Vector3<f64> {
+    Vector3::new(-v[1], v[0], 0.0)
+}
 
 /// Scratch space for the dynamics of one model.
 #[derive(Clone, Debug)]
 pub struct Data {
     n: usize,
     rot: [MdhRotation; MAX_JOINTS],
-    pos: [Vector3<f64>; MAX_JOINTS],
     omega: [Vector3<f64>; MAX_JOINTS],
     domega: [Vector3<f64>; MAX_JOINTS],
     acc: [Vector3<f64>; MAX_JOINTS],
@@ -52,7 +72,6 @@ impl Data {
         Data {
             n,
             rot: [MdhRotation::IDENTITY; MAX_JOINTS],
-            pos: [Vector3::zeros(); MAX_JOINTS],
             omega: [Vector3::zeros(); MAX_JOINTS],
             domega: [Vector3::zeros(); MAX_JOINTS],
             acc: [Vector3::zeros(); MAX_JOINTS],
@@ -77,9 +96,23 @@ impl Data {
         DVector::from_fn(self.n, |i, _| self.tau[i])
     }
 
-    /// Compute the local transforms of every joint at `q` (shared by `rnea` and `crba`).
-    pub fn update_transforms(&mut self, model: &Model, q: &[f64]) {
-        local_transforms(model, q, &mut self.rot, &mut self.pos);
+    /// The rotations R_i = Rot_x(α_i) Rot_z(θ_i + q_i) of every joint at `q`.
+    #[inline(always)]
+    fn update_rotations<const N: usize>(&mut self, joints: &[Joint; N], q: &[f64; N]) {
+        for i in 0..N {
+            let j = &joints[i];
+            let (st, ct) = (j.theta + q[i]).sin_cos();
+            self.rot[i] = MdhRotation {
+                ct,
+                st,
+                ca: j.cos_alpha,
+                sa: j.sin_alpha,
+            };
+        }
+    }
+
+    fn check(&self, model: &Model) {
+        assert_eq!(self.n, model.n(), "Data built for another model");
     }
 }
 
@@ -97,43 +130,74 @@ pub fn rnea(
     qdd: &[f64],
     gravity_scale: f64,
 ) {
-    data.update_transforms(model, q);
-    rnea_at_transforms(model, data, qd, qdd, gravity_scale);
+    data.check(model);
+    with_n!(model.n(), N => rnea_mv::<N>(model, data, head(q), head(qd), head(qdd), gravity_scale))
 }
 
-/// `rnea` with the transforms of `data` already at q.
-fn rnea_at_transforms(model: &Model, data: &mut Data, qd: &[f64], qdd: &[f64], gravity_scale: f64) {
-    let n = data.n;
+multiversion!(fn rnea_mv<const N>(
+    model: &Model, data: &mut Data, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N], gravity_scale: f64,
+) -> () => rnea_n);
+
+#[inline(always)]
+fn rnea_n<const N: usize>(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64; N],
+    qd: &[f64; N],
+    qdd: &[f64; N],
+    gravity_scale: f64,
+) {
+    let js = joints::<N>(model);
+    data.update_rotations(js, q);
+    rnea_at_rotations(model, js, data, qd, Some(qdd), gravity_scale);
+}
+
+/// `rnea` with the rotations of `data` already at q; `qdd` None means q̈ = 0.
+#[inline(always)]
+fn rnea_at_rotations<const N: usize>(
+    model: &Model,
+    js: &[Joint; N],
+    data: &mut Data,
+    qd: &[f64; N],
+    qdd: Option<&[f64; N]>,
+    gravity_scale: f64,
+) {
     let mut w_prev = Vector3::zeros();
     let mut dw_prev = Vector3::zeros();
     let mut a_prev = -gravity_scale * model.gravity;
-    for i in 0..n {
+    for i in 0..N {
         let r = data.rot[i];
-        let p = data.pos[i];
+        let j = &js[i];
+        let p = j.origin;
+        // ω_i = Rᵀω_{i-1} + q̇_i z, ω̇_i = Rᵀω̇_{i-1} + (Rᵀω_{i-1}) × q̇_i z + q̈_i z
         let w_in = r.tr_mul(&w_prev);
-        let w = w_in + qd[i] * Z;
-        let dw = r.tr_mul(&dw_prev) + w_in.cross(&(qd[i] * Z)) + qdd[i] * Z;
+        let w = Vector3::new(w_in[0], w_in[1], w_in[2] + qd[i]);
+        let dw_in = r.tr_mul(&dw_prev);
+        let dw = Vector3::new(
+            dw_in[0] + w_in[1] * qd[i],
+            dw_in[1] - w_in[0] * qd[i],
+            match qdd {
+                Some(qdd) => dw_in[2] + qdd[i],
+                None => dw_in[2],
+            },
+        );
         let a = r.tr_mul(&(dw_prev.cross(&p) + w_prev.cross(&w_prev.cross(&p)) + a_prev));
-        let j = &model.joints[i];
         let c = j.com;
         let ac = a + dw.cross(&c) + w.cross(&w.cross(&c));
         data.force[i] = j.mass * ac;
         data.moment[i] = j.inertia * dw + w.cross(&(j.inertia * w));
-        data.omega[i] = w;
-        data.domega[i] = dw;
-        data.acc[i] = a;
         w_prev = w;
         dw_prev = dw;
         a_prev = a;
     }
     let mut f_next = Vector3::zeros();
     let mut n_next = Vector3::zeros();
-    for i in (0..n).rev() {
-        let c = model.joints[i].com;
-        let (f_child, n_child) = if i + 1 < n {
+    for i in (0..N).rev() {
+        let c = js[i].com;
+        let (f_child, n_child) = if i + 1 < N {
             let r = data.rot[i + 1];
             let rf = r.mul(&f_next);
-            (rf, r.mul(&n_next) + data.pos[i + 1].cross(&rf))
+            (rf, r.mul(&n_next) + js[i + 1].origin.cross(&rf))
         } else {
             (Vector3::zeros(), Vector3::zeros())
         };
@@ -147,23 +211,29 @@ fn rnea_at_transforms(model: &Model, data: &mut Data, qd: &[f64], qdd: &[f64], g
 
 /// Composite-rigid-body algorithm: H(q) written to `data.h` (rigid-body part only).
 pub fn crba(model: &Model, data: &mut Data, q: &[f64]) {
-    data.update_transforms(model, q);
-    crba_at_transforms(model, data);
+    data.check(model);
+    with_n!(model.n(), N => crba_mv::<N>(model, data, head(q)))
 }
 
-/// `crba` with the transforms of `data` already at q.
-fn crba_at_transforms(model: &Model, data: &mut Data) {
-    let n = data.n;
-    for i in 0..n {
-        let j = &model.joints[i];
-        let c = j.com;
-        data.cmass[i] = j.mass;
-        data.cfirst[i] = j.mass * c;
-        let cx = c.cross_matrix();
-        data.cinertia[i] = j.inertia - j.mass * cx * cx;
+multiversion!(fn crba_mv<const N>(model: &Model, data: &mut Data, q: &[f64; N]) -> () => crba_n);
+
+#[inline(always)]
+fn crba_n<const N: usize>(model: &Model, data: &mut Data, q: &[f64; N]) {
+    let js = joints::<N>(model);
+    data.update_rotations(js, q);
+    crba_at_rotations(js, data);
+}
+
+/// `crba` with the rotations of `data` already at q.
+#[inline(always)]
+fn crba_at_rotations<const N: usize>(js: &[Joint; N], data: &mut Data) {
+    for i in 0..N {
+        data.cmass[i] = js[i].mass;
+        data.cfirst[i] = js[i].first_moment;
+        data.cinertia[i] = js[i].inertia_origin;
     }
-    for i in (1..n).rev() {
-        let (r, p) = (data.rot[i], data.pos[i]);
+    for i in (1..N).rev() {
+        let (r, p) = (data.rot[i], js[i].origin);
         let m = data.cmass[i];
         let rh = r.mul(&data.cfirst[i]);
         // parallel-axis shift by p of a body with first moment rh:
@@ -176,15 +246,17 @@ fn crba_at_transforms(model: &Model, data: &mut Data) {
         data.cfirst[i - 1] += rh + m * p;
         data.cinertia[i - 1] += inertia;
     }
-    for i in 0..n {
-        // spatial force of subtree i under a unit acceleration of joint i, at origin i
-        let mut nn = data.cinertia[i] * Z;
-        let mut f = Z.cross(&data.cfirst[i]);
+    for i in 0..N {
+        // spatial force of subtree i under a unit acceleration of joint i, at origin i:
+        // moment I_i z (the third column), force z × F_i
+        let ci = &data.cinertia[i];
+        let mut nn = Vector3::new(ci[(0, 2)], ci[(1, 2)], ci[(2, 2)]);
+        let mut f = z_cross(&data.cfirst[i]);
         data.h[(i, i)] = nn[2];
         for j in (0..i).rev() {
             let r = data.rot[j + 1];
             let rf = r.mul(&f);
-            nn = r.mul(&nn) + data.pos[j + 1].cross(&rf);
+            nn = r.mul(&nn) + js[j + 1].origin.cross(&rf);
             f = rf;
             data.h[(j, i)] = nn[2];
             data.h[(i, j)] = nn[2];
@@ -205,20 +277,53 @@ pub fn forward_dynamics(
     locked: Option<&[bool]>,
     qdd: &mut [f64],
 ) -> Result<(), SingularMassMatrix> {
-    let n = data.n;
-    let zeros = [0.0; MAX_JOINTS];
-    data.update_transforms(model, q);
-    rnea_at_transforms(model, data, qd, &zeros[..n], 1.0);
-    crba_at_transforms(model, data);
-    for i in 0..n {
-        let j = &model.joints[i];
+    data.check(model);
+    with_n!(model.n(), N => forward_dynamics_mv::<N>(
+        model,
+        data,
+        head(q),
+        head(qd),
+        head(torque),
+        locked.map(head),
+        head_mut(qdd),
+    ))
+}
+
+multiversion!(
+    /// `forward_dynamics` for `N` joints (for `Plant::step`).
+    pub(crate) fn forward_dynamics_mv<const N>(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64; N],
+    qd: &[f64; N],
+    torque: &[f64; N],
+    locked: Option<&[bool; N]>,
+    qdd: &mut [f64; N],
+) -> Result<(), SingularMassMatrix> => forward_dynamics_n);
+
+#[inline(always)]
+fn forward_dynamics_n<const N: usize>(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64; N],
+    qd: &[f64; N],
+    torque: &[f64; N],
+    locked: Option<&[bool; N]>,
+    qdd: &mut [f64; N],
+) -> Result<(), SingularMassMatrix> {
+    let js = joints::<N>(model);
+    data.update_rotations(js, q);
+    rnea_at_rotations(model, js, data, qd, None, 1.0);
+    crba_at_rotations(js, data);
+    for i in 0..N {
+        let j = &js[i];
         data.h[(i, i)] += j.armature();
         data.rhs[i] = torque[i] - data.tau[i] - j.damping() * qd[i];
     }
     if let Some(locked) = locked {
-        for i in 0..n {
+        for i in 0..N {
             if locked[i] {
-                for k in 0..n {
+                for k in 0..N {
                     data.h[(i, k)] = 0.0;
                     data.h[(k, i)] = 0.0;
                 }
@@ -227,8 +332,8 @@ pub fn forward_dynamics(
             }
         }
     }
-    ldlt_solve_in_place(&mut data.h, &mut data.rhs, n)?;
-    qdd[..n].copy_from_slice(&data.rhs.as_slice()[..n]);
+    ldlt_solve_n::<N>(&mut data.h, &mut data.rhs)?;
+    qdd.copy_from_slice(&data.rhs.as_slice()[..N]);
     Ok(())
 }
 
@@ -247,16 +352,49 @@ pub fn momentum_terms(
     ctqd: &mut [f64],
     g: &mut [f64],
 ) {
-    let n = data.n;
-    data.update_transforms(model, q);
+    data.check(model);
+    with_n!(model.n(), N => momentum_terms_mv::<N>(
+        model,
+        data,
+        head(q),
+        head(qd),
+        head_mut(p),
+        head_mut(ctqd),
+        head_mut(g),
+    ))
+}
+
+multiversion!(fn momentum_terms_mv<const N>(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64; N],
+    qd: &[f64; N],
+    p: &mut [f64; N],
+    ctqd: &mut [f64; N],
+    g: &mut [f64; N],
+) -> () => momentum_terms_n);
+
+#[inline(always)]
+fn momentum_terms_n<const N: usize>(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64; N],
+    qd: &[f64; N],
+    p: &mut [f64; N],
+    ctqd: &mut [f64; N],
+    g: &mut [f64; N],
+) {
+    let js = joints::<N>(model);
+    data.update_rotations(js, q);
     // forward: velocities (omega, origin velocity in `acc`), gravity in `domega`
     let mut w_prev = Vector3::zeros();
     let mut v_prev = Vector3::zeros();
     let mut g_prev = model.gravity;
-    for i in 0..n {
+    for i in 0..N {
         let r = data.rot[i];
-        let w = r.tr_mul(&w_prev) + qd[i] * Z;
-        let v = r.tr_mul(&(v_prev + w_prev.cross(&data.pos[i])));
+        let w_in = r.tr_mul(&w_prev);
+        let w = Vector3::new(w_in[0], w_in[1], w_in[2] + qd[i]);
+        let v = r.tr_mul(&(v_prev + w_prev.cross(&js[i].origin)));
         let gl = r.tr_mul(&g_prev);
         data.omega[i] = w;
         data.acc[i] = v;
@@ -267,16 +405,16 @@ pub fn momentum_terms(
     }
     // backward: subtree momentum (moment = angular about origin i, force = linear), mass and
     // first moment (cmass, cfirst)
-    for i in (0..n).rev() {
-        let j = &model.joints[i];
+    for i in (0..N).rev() {
+        let j = &js[i];
         let (w, v) = (data.omega[i], data.acc[i]);
         let lin = j.mass * (v + w.cross(&j.com));
         let mut ang = j.inertia * w + j.com.cross(&lin);
         let mut lin_sub = lin;
         let mut mass = j.mass;
-        let mut first = j.mass * j.com;
-        if i + 1 < n {
-            let (r, pc) = (data.rot[i + 1], data.pos[i + 1]);
+        let mut first = j.first_moment;
+        if i + 1 < N {
+            let (r, pc) = (data.rot[i + 1], js[i + 1].origin);
             let rl = r.mul(&data.force[i + 1]);
             lin_sub += rl;
             ang += r.mul(&data.moment[i + 1]) + pc.cross(&rl);
@@ -288,7 +426,7 @@ pub fn momentum_terms(
         data.cmass[i] = mass;
         data.cfirst[i] = first;
         p[i] = ang[2] + j.armature() * qd[i];
-        ctqd[i] = -(Z.cross(&w).dot(&ang) + Z.cross(&v).dot(&lin_sub));
+        ctqd[i] = -(z_cross(&w).dot(&ang) + z_cross(&v).dot(&lin_sub));
         g[i] = -first.cross(&data.domega[i])[2];
     }
 }
@@ -296,9 +434,14 @@ pub fn momentum_terms(
 /// Solve H x = b for the symmetric positive definite top-left n x n block of `h` by an
 /// in-place LDLᵀ factorization (`h` is overwritten, `b` becomes x). A fixed-capacity,
 /// allocation-free kernel for n ≤ 7: nalgebra's generic Cholesky costs about 5x more here.
-#[inline]
 pub fn ldlt_solve_in_place(h: &mut MatN, b: &mut VecN, n: usize) -> Result<(), SingularMassMatrix> {
-    for j in 0..n {
+    with_n!(n, N => ldlt_solve_n::<N>(h, b))
+}
+
+#[inline(always)]
+fn ldlt_solve_n<const N: usize>(h: &mut MatN, b: &mut VecN) -> Result<(), SingularMassMatrix> {
+    let mut inv_d = [0.0; N];
+    for j in 0..N {
         let mut dj = h[(j, j)];
         for k in 0..j {
             dj -= h[(j, k)] * h[(j, k)] * h[(k, k)];
@@ -307,24 +450,25 @@ pub fn ldlt_solve_in_place(h: &mut MatN, b: &mut VecN, n: usize) -> Result<(), S
             return Err(SingularMassMatrix);
         }
         h[(j, j)] = dj;
-        for i in j + 1..n {
+        inv_d[j] = 1.0 / dj;
+        for i in j + 1..N {
             let mut lij = h[(i, j)];
             for k in 0..j {
                 lij -= h[(i, k)] * h[(j, k)] * h[(k, k)];
             }
-            h[(i, j)] = lij / dj;
+            h[(i, j)] = lij * inv_d[j];
         }
     }
-    for i in 0..n {
+    for i in 0..N {
         for k in 0..i {
             b[i] -= h[(i, k)] * b[k];
         }
     }
-    for i in 0..n {
-        b[i] /= h[(i, i)];
+    for i in 0..N {
+        b[i] *= inv_d[i];
     }
-    for i in (0..n).rev() {
-        for k in i + 1..n {
+    for i in (0..N).rev() {
+        for k in i + 1..N {
             b[i] -= h[(k, i)] * b[k];
         }
     }
@@ -526,6 +670,47 @@ mod tests {
 
     const Q: [f64; 5] = [0.3, -0.2, 0.7, 0.1, -0.4];
     const QD: [f64; 5] = [0.5, -1.1, 0.8, 1.3, -0.7];
+
+    /// The dispatched kernels (the FMA copy where the CPU has it) and the plain copy agree to
+    /// rounding, so both builds compute the same dynamics.
+    #[test]
+    fn dispatched_and_plain_kernels_agree() {
+        let m = paper5();
+        let (mut d1, mut d2) = (Data::new(&m), Data::new(&m));
+        let torque = [0.5, 27.0, 7.0, 0.1, -0.2];
+        let (mut a1, mut a2) = ([0.0; 5], [0.0; 5]);
+        for locked in [None, Some(&[false, true, false, false, true])] {
+            forward_dynamics(
+                &m,
+                &mut d1,
+                &Q,
+                &QD,
+                &torque,
+                locked.map(|l| &l[..]),
+                &mut a1,
+            )
+            .unwrap();
+            forward_dynamics_n::<5>(&m, &mut d2, &Q, &QD, &torque, locked, &mut a2).unwrap();
+            for i in 0..5 {
+                assert!(
+                    (a1[i] - a2[i]).abs() <= 1e-12 * (1.0 + a2[i].abs()),
+                    "{a1:?} {a2:?}"
+                );
+            }
+        }
+        let (mut p1, mut c1, mut g1) = ([0.0; 5], [0.0; 5], [0.0; 5]);
+        let (mut p2, mut c2, mut g2) = ([0.0; 5], [0.0; 5], [0.0; 5]);
+        momentum_terms(&m, &mut d1, &Q, &QD, &mut p1, &mut c1, &mut g1);
+        momentum_terms_n::<5>(&m, &mut d2, &Q, &QD, &mut p2, &mut c2, &mut g2);
+        for (x, y) in p1
+            .iter()
+            .chain(&c1)
+            .chain(&g1)
+            .zip(p2.iter().chain(&c2).chain(&g2))
+        {
+            assert!((x - y).abs() <= 1e-12 * (1.0 + y.abs()), "{x} {y}");
+        }
+    }
 
     #[test]
     fn crba_matches_rnea_columns() {

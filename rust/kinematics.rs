@@ -104,26 +104,6 @@ impl MdhRotation {
     }
 }
 
-/// Local transforms `(R, p)` of every joint frame in its parent, written into `rot`, `pos`.
-#[inline]
-pub fn local_transforms(
-    model: &Model,
-    q: &[f64],
-    rot: &mut [MdhRotation],
-    pos: &mut [Vector3<f64>],
-) {
-    for (i, j) in model.joints.iter().enumerate() {
-        let (st, ct) = (j.theta + q[i]).sin_cos();
-        rot[i] = MdhRotation {
-            ct,
-            st,
-            ca: j.cos_alpha,
-            sa: j.sin_alpha,
-        };
-        pos[i] = Vector3::new(j.d, -j.r * j.sin_alpha, j.r * j.cos_alpha);
-    }
-}
-
 /// Poses of every joint frame in the base frame (rotations and origins).
 pub fn world_frames(model: &Model, q: &[f64]) -> (Vec<Matrix3<f64>>, Vec<Vector3<f64>>) {
     let n = model.n();

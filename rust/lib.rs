@@ -4,6 +4,9 @@
 //! The numeric core knows nothing of Python; the PyO3 bindings live in `python.rs` behind the
 //! `python` feature.
 
+#[macro_use]
+pub mod kernel;
+
 pub mod campaign;
 pub mod decision;
 pub mod dynamics;

@@ -104,6 +104,12 @@ pub struct Joint {
     pub com: Vector3<f64>,
     /// Inertia about the centre of mass, in the joint's frame (kg m²).
     pub inertia: Matrix3<f64>,
+    /// Derived: origin of this frame in its parent, (d, −r sin α, r cos α) (m).
+    pub origin: Vector3<f64>,
+    /// Derived: first moment of mass m c (kg m).
+    pub first_moment: Vector3<f64>,
+    /// Derived: inertia about the frame origin, I − m [c]×[c]× (kg m²).
+    pub inertia_origin: Matrix3<f64>,
     pub rotor_inertia: f64,
     pub viscous_friction: f64,
     pub gear_ratio: f64,
@@ -273,16 +279,23 @@ impl Model {
                     return Err(err(j, field, format!("must be positive, got {v}")));
                 }
             }
+            let alpha = js.alpha_deg.to_radians();
+            let (sin_alpha, cos_alpha) = alpha.sin_cos();
+            let com = Vector3::from(js.link.com);
+            let cx = com.cross_matrix();
             joints.push(Joint {
-                alpha: js.alpha_deg.to_radians(),
-                sin_alpha: js.alpha_deg.to_radians().sin(),
-                cos_alpha: js.alpha_deg.to_radians().cos(),
+                alpha,
+                sin_alpha,
+                cos_alpha,
+                origin: Vector3::new(js.d, -js.r * sin_alpha, js.r * cos_alpha),
+                first_moment: js.link.mass * com,
+                inertia_origin: inertia - js.link.mass * cx * cx,
                 d: js.d,
                 theta: js.theta_deg.to_radians(),
                 r: js.r,
                 limits: [lo.to_radians(), hi.to_radians()],
                 mass: js.link.mass,
-                com: Vector3::from(js.link.com),
+                com,
                 inertia,
                 rotor_inertia: m.rotor_inertia,
                 viscous_friction: m.viscous_friction,

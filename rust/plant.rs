@@ -1,8 +1,9 @@
 //! The 10-state (2n-state) motorised plant x = [q, q̇] of the paper's eq. 3, integrated by RK4
 //! with the input held over each step.
 
-use crate::dynamics::{forward_dynamics, Data, SingularMassMatrix};
-use crate::integrate::Rk4;
+use crate::dynamics::{forward_dynamics, forward_dynamics_mv, Data, SingularMassMatrix};
+use crate::integrate::rk4_second_order;
+use crate::kernel::{head, head_mut};
 use crate::model::{Model, MAX_JOINTS};
 
 /// Plant workspace: model, dynamics scratch and RK4 buffers.
@@ -10,18 +11,15 @@ use crate::model::{Model, MAX_JOINTS};
 pub struct Plant {
     pub model: Model,
     pub data: Data,
-    rk4: Rk4,
     qdd: [f64; MAX_JOINTS],
 }
 
 impl Plant {
     pub fn new(model: Model) -> Self {
         let data = Data::new(&model);
-        let n = model.n();
         Plant {
             model,
             data,
-            rk4: Rk4::new(2 * n),
             qdd: [0.0; MAX_JOINTS],
         }
     }
@@ -63,19 +61,16 @@ impl Plant {
         h: f64,
     ) -> Result<(), SingularMassMatrix> {
         let n = self.n();
-        let Plant {
-            model,
-            data,
-            rk4,
-            qdd,
-        } = self;
-        rk4.step(0.0, h, x, |_, s, d| {
-            let (q, qd) = s.split_at(n);
-            forward_dynamics(model, data, q, qd, torque, locked, qdd)?;
-            d[..n].copy_from_slice(qd);
-            d[n..2 * n].copy_from_slice(&qdd[..n]);
-            Ok(())
-        })
+        let (q, qd) = x[..2 * n].split_at_mut(n);
+        with_n!(n, N => plant_step_n::<N>(
+            &self.model,
+            &mut self.data,
+            head_mut(q),
+            head_mut(qd),
+            head(torque),
+            locked.map(head),
+            h,
+        ))
     }
 
     /// Joint-side motor torque N Kc K v for the applied voltages `v`.
@@ -106,6 +101,21 @@ impl Plant {
         }
         Ok(out)
     }
+}
+
+#[inline(always)]
+fn plant_step_n<const N: usize>(
+    model: &Model,
+    data: &mut Data,
+    q: &mut [f64; N],
+    qd: &mut [f64; N],
+    torque: &[f64; N],
+    locked: Option<&[bool; N]>,
+    h: f64,
+) -> Result<(), SingularMassMatrix> {
+    rk4_second_order(q, qd, h, |q, qd, qdd| {
+        forward_dynamics_mv(model, data, q, qd, torque, locked, qdd)
+    })
 }
 
 #[cfg(test)]

@@ -1,0 +1,82 @@
+//! The per-step kernels with the joint count as a compile-time constant, and their dispatch.
+//!
+//! `with_n!` turns the model's n (1..=7) into a `const N`, so a kernel written for `N` joints
+//! unrolls its loops and drops its bounds checks; `multiversion!` wraps a kernel so that, on
+//! x86-64 CPUs with FMA and AVX2 (checked at run time: one build runs everywhere), a copy
+//! compiled for those instructions runs instead, with results that differ in the last bits.
+
+/// Run `$body` with `$N` a `const usize` equal to `$n` (1..=MAX_JOINTS, validated by `Model`).
+macro_rules! with_n {
+    ($n:expr, $N:ident => $body:expr) => {
+        match $n {
+            1 => {
+                const $N: usize = 1;
+                $body
+            }
+            2 => {
+                const $N: usize = 2;
+                $body
+            }
+            3 => {
+                const $N: usize = 3;
+                $body
+            }
+            4 => {
+                const $N: usize = 4;
+                $body
+            }
+            5 => {
+                const $N: usize = 5;
+                $body
+            }
+            6 => {
+                const $N: usize = 6;
+                $body
+            }
+            7 => {
+                const $N: usize = 7;
+                $body
+            }
+            n => unreachable!(
+                "a model has 1 to {} joints, not {n}",
+                $crate::model::MAX_JOINTS
+            ),
+        }
+    };
+}
+
+/// `fn $name<const N>(args) -> ret` calling `$kernel::<N>(args)`, through a copy compiled with
+/// FMA and AVX2 when the CPU has them (the kernel and everything it inlines is recompiled).
+macro_rules! multiversion {
+    ($(#[$m:meta])* $vis:vis fn $name:ident<const $N:ident>($($p:ident: $t:ty),* $(,)?) -> $ret:ty => $kernel:ident) => {
+        $(#[$m])*
+        #[inline(always)]
+        $vis fn $name<const $N: usize>($($p: $t),*) -> $ret {
+            #[cfg(target_arch = "x86_64")]
+            {
+                #[target_feature(enable = "avx2,fma")]
+                unsafe fn fast<const $N: usize>($($p: $t),*) -> $ret {
+                    $kernel::<$N>($($p),*)
+                }
+                if std::is_x86_feature_detected!("fma") && std::is_x86_feature_detected!("avx2") {
+                    // SAFETY: the CPU supports the features `fast` is compiled for.
+                    return unsafe { fast::<$N>($($p),*) };
+                }
+            }
+            $kernel::<$N>($($p),*)
+        }
+    };
+}
+
+/// The first `N` entries of `v` as a fixed-size array (one length check).
+#[inline(always)]
+pub fn head<T, const N: usize>(v: &[T]) -> &[T; N] {
+    v[..N].try_into().expect("length checked by the slice")
+}
+
+#[inline(always)]
+pub fn head_mut<T, const N: usize>(v: &mut [T]) -> &mut [T; N] {
+    (&mut v[..N])
+        .try_into()
+        .expect("length checked by the slice")
+}
