@@ -7,11 +7,10 @@ target campaign (1,000 scenarios of 5 s at 0.1 ms steps).
 
 The scenarios are the example campaign's mix (every fault model on every joint, onsets in
 the motion and at rest, fault-free runs), each run to 5 s through ``faultarm._core.run_batch``
-exactly as :func:`faultarm.campaign.run_campaign` calls it (every step recorded, peaks
-reduced in Rust). Medians over the repeats, 1 and 2 threads interleaved; on a shared machine the other processes' load
-shows in the numbers, so the load average is printed with them. The last line times the same
-runs with recording switched off (``record_every`` beyond the run: the peaks are then wrong,
-this only measures what the result buffers cost).
+exactly as :func:`faultarm.campaign.run_campaign` calls it (no time series: the core keeps
+each run's events and residual peaks as it goes). Medians over the repeats, 1 and 2 threads
+interleaved; on a shared machine the other processes' load shows in the numbers, so the load
+average is printed with them.
 """
 
 from __future__ import annotations
@@ -31,23 +30,11 @@ def jobs(spec: CampaignSpec, count: int):
     return [(s.faults(), s.seed) for s in scen[::step][:count]]
 
 
-def time_batch(setup, runs, t_end, thr, threads, record_every=1, repeats=3):
-    configs = None
-    if record_every != 1:
-        configs = [setup.config(f, s, thr, record_every=record_every) for f, s in runs]
+def time_batch(setup, runs, t_end, thr, threads, repeats=3):
     walls = []
     for _ in range(repeats):
         t0 = time.perf_counter()
-        if configs is None:
-            setup.run_batch(runs, t_end, thresholds=thr, threads=threads)
-        else:
-            from faultarm import _core
-
-            m = len(runs)
-            _core.run_batch(
-                setup.robot._core, configs, [setup.x0] * m, [setup.z0] * m, t_end,
-                [float("inf")] * m, 0.0, threads,
-            )  # fmt: skip
+        setup.run_batch(runs, t_end, thresholds=thr, threads=threads)
         walls.append(time.perf_counter() - t0)
     return statistics.median(walls), walls
 
@@ -93,14 +80,6 @@ def main() -> None:
         f"  extrapolated: {args.target} scenarios of 5 s on 2 threads: {target:.0f} s "
         f"({'meets' if target < 60 else 'misses'} the 60 s target; extrapolated from "
         f"{len(runs)} scenarios, not measured)"
-    )
-    wall_nr, _ = time_batch(
-        setup, runs, args.duration, thr, 2, record_every=10**9, repeats=args.repeats
-    )
-    print(
-        f"  without result buffers (diagnostic, peaks not computed): {wall_nr:.2f} s wall on 2 "
-        f"threads, {res[2] / wall_nr:.2f}x faster -> {args.target} x 5 s in "
-        f"{args.target * wall_nr / len(runs) * 5.0 / args.duration:.0f} s (extrapolated)"
     )
     # end to end: calibration, chunking, Python reduction
     small = CampaignSpec(duration=args.duration, fault_free_runs=4, calibration_runs=4,

@@ -3,7 +3,7 @@
 
 use crate::decision::{Detection, Isolation, FAMILIES};
 use crate::model::Model;
-use crate::sim::{Record, SimConfig, SimError, Simulation};
+use crate::sim::{Peaks, SimConfig, SimError, Simulation};
 use rayon::prelude::*;
 
 /// One run of a campaign.
@@ -34,49 +34,23 @@ pub struct Summary {
     pub t_end: f64,
 }
 
-fn peaks(
-    rec: &Record,
-    n: usize,
-    watch_from: f64,
-    split: f64,
-) -> ([Vec<f64>; FAMILIES], [Vec<f64>; FAMILIES]) {
-    let series: [&Vec<f64>; FAMILIES] = [
-        &rec.r_luenberger,
-        &rec.r_momentum,
-        &rec.r_innovation,
-        &rec.r_bank,
-    ];
-    let mut before: [Vec<f64>; FAMILIES] = Default::default();
-    let mut after: [Vec<f64>; FAMILIES] = Default::default();
-    for (f, s) in series.iter().enumerate() {
-        if s.is_empty() {
-            continue;
-        }
-        before[f] = vec![0.0; n];
-        after[f] = vec![0.0; n];
-        for (k, &t) in rec.t.iter().enumerate() {
-            if t < watch_from {
-                continue;
-            }
-            let target = if t < split {
-                &mut before[f]
-            } else {
-                &mut after[f]
-            };
-            for c in 0..n {
-                target[c] = target[c].max(s[k * n + c].abs());
-            }
-        }
-    }
-    (before, after)
-}
-
 /// Run one job to its end (the decision keeps recording after a detection).
 pub fn run_job(job: &Job) -> Result<Summary, SimError> {
     let n = job.model.n();
     let mut sim = Simulation::new(job.model.clone(), job.cfg.clone(), &job.x0, &job.z0)?;
-    let (rec, _) = sim.run(job.t_end, false, false)?;
-    let (peak_before, peak_after) = peaks(&rec, n, job.watch_from, job.split);
+    sim.peaks = Some(Peaks::new(job.watch_from, job.split));
+    sim.run(job.t_end, false, false)?;
+    let Peaks { before, after, .. } = sim.peaks.take().expect("set above");
+    // a family that is on has n channels on both sides, even a side with no step in it
+    let fill = |mut p: [Vec<f64>; FAMILIES], other: &[Vec<f64>; FAMILIES]| {
+        for (a, b) in p.iter_mut().zip(other) {
+            if a.is_empty() && !b.is_empty() {
+                a.resize(n, 0.0);
+            }
+        }
+        p
+    };
+    let (peak_before, peak_after) = (fill(before.clone(), &after), fill(after, &before));
     Ok(Summary {
         detection: sim.decision.detection,
         isolation: sim.decision.isolation,

@@ -111,9 +111,60 @@ impl Data {
         }
     }
 
+    /// `update_rotations` for a `q` near a `q0` whose sines and cosines `base` are known:
+    /// sin and cos of θ + q0 + δ by the angle-addition formulas, with sin δ and cos δ from
+    /// their Taylor series when |δ| ≤ 1/64 (truncation below 1e-20, so the result is as
+    /// accurate as `sin_cos`, at a fraction of its cost), from `sin_cos` otherwise. This is
+    /// what the later stages of an RK4 step need: their q differ from the step's start by h q̇.
+    #[inline(always)]
+    fn update_rotations_near<const N: usize>(
+        &mut self,
+        joints: &[Joint; N],
+        base: &[(f64, f64); N],
+        q0: &[f64; N],
+        q: &[f64; N],
+    ) {
+        for i in 0..N {
+            let j = &joints[i];
+            let d = q[i] - q0[i];
+            let (st, ct) = if d.abs() <= 1.0 / 64.0 {
+                let (s0, c0) = base[i];
+                let (sd, one_minus_cd) = small_angle_sin_cos(d);
+                (
+                    s0 + (c0 * sd - s0 * one_minus_cd),
+                    c0 - (s0 * sd + c0 * one_minus_cd),
+                )
+            } else {
+                (j.theta + q[i]).sin_cos()
+            };
+            self.rot[i] = MdhRotation {
+                ct,
+                st,
+                ca: j.cos_alpha,
+                sa: j.sin_alpha,
+            };
+        }
+    }
+
+    /// sin and cos of θ_i + q_i of the last call, joint by joint.
+    #[inline(always)]
+    pub(crate) fn sin_cos<const N: usize>(&self) -> [(f64, f64); N] {
+        std::array::from_fn(|i| (self.rot[i].st, self.rot[i].ct))
+    }
+
     fn check(&self, model: &Model) {
         assert_eq!(self.n, model.n(), "Data built for another model");
     }
+}
+
+/// (sin d, 1 − cos d) for |d| ≤ 1/64 by their Taylor series to d⁹ and d¹⁰.
+#[inline(always)]
+fn small_angle_sin_cos(d: f64) -> (f64, f64) {
+    let d2 = d * d;
+    let s = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0))));
+    let omc =
+        d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0 * (1.0 - d2 / 90.0))));
+    (s, omc)
 }
 
 /// Error of the forward dynamics: the mass matrix is not positive definite.
@@ -313,6 +364,52 @@ fn forward_dynamics_n<const N: usize>(
 ) -> Result<(), SingularMassMatrix> {
     let js = joints::<N>(model);
     data.update_rotations(js, q);
+    forward_dynamics_at_rotations(model, data, qd, torque, locked, qdd)
+}
+
+multiversion!(
+    /// `forward_dynamics` at a `q` near `q0`, whose sines and cosines `base` are known (see
+    /// `Data::update_rotations_near`): the later stages of an RK4 step (for `Plant::step`).
+    pub(crate) fn forward_dynamics_near_mv<const N>(
+    model: &Model,
+    data: &mut Data,
+    base: &[(f64, f64); N],
+    q0: &[f64; N],
+    q: &[f64; N],
+    qd: &[f64; N],
+    torque: &[f64; N],
+    locked: Option<&[bool; N]>,
+    qdd: &mut [f64; N],
+) -> Result<(), SingularMassMatrix> => forward_dynamics_near_n);
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn forward_dynamics_near_n<const N: usize>(
+    model: &Model,
+    data: &mut Data,
+    base: &[(f64, f64); N],
+    q0: &[f64; N],
+    q: &[f64; N],
+    qd: &[f64; N],
+    torque: &[f64; N],
+    locked: Option<&[bool; N]>,
+    qdd: &mut [f64; N],
+) -> Result<(), SingularMassMatrix> {
+    data.update_rotations_near(joints::<N>(model), base, q0, q);
+    forward_dynamics_at_rotations(model, data, qd, torque, locked, qdd)
+}
+
+/// `forward_dynamics` with the rotations of `data` already at q.
+#[inline(always)]
+fn forward_dynamics_at_rotations<const N: usize>(
+    model: &Model,
+    data: &mut Data,
+    qd: &[f64; N],
+    torque: &[f64; N],
+    locked: Option<&[bool; N]>,
+    qdd: &mut [f64; N],
+) -> Result<(), SingularMassMatrix> {
+    let js = joints::<N>(model);
     rnea_at_rotations(model, js, data, qd, None, 1.0);
     crba_at_rotations(js, data);
     for i in 0..N {
@@ -710,6 +807,32 @@ mod tests {
         {
             assert!((x - y).abs() <= 1e-12 * (1.0 + y.abs()), "{x} {y}");
         }
+    }
+
+    /// Rotations near a known angle (the later RK4 stages) match `sin_cos` of the angle.
+    #[test]
+    fn rotations_near_a_known_angle_match_sin_cos() {
+        let m = paper5();
+        let js = joints::<5>(&m);
+        let mut d = Data::new(&m);
+        let mut worst: f64 = 0.0;
+        for k in 0..2000 {
+            let x = k as f64;
+            let q0: [f64; 5] = std::array::from_fn(|i| 6.0 * ((x * 0.37 + i as f64) * 1.3).sin());
+            // offsets inside and outside the series' range
+            let dq: [f64; 5] = std::array::from_fn(|i| 0.03 * ((x * 0.11 + i as f64) * 2.1).cos());
+            let q: [f64; 5] = std::array::from_fn(|i| q0[i] + dq[i]);
+            d.update_rotations(js, &q0);
+            let base = d.sin_cos::<5>();
+            d.update_rotations_near(js, &base, &q0, &q);
+            for i in 0..5 {
+                let (s, c) = (js[i].theta + q[i]).sin_cos();
+                worst = worst
+                    .max((d.rot[i].st - s).abs())
+                    .max((d.rot[i].ct - c).abs());
+            }
+        }
+        assert!(worst < 1e-15, "worst {worst:e}");
     }
 
     #[test]

@@ -1,7 +1,9 @@
 //! The 10-state (2n-state) motorised plant x = [q, q̇] of the paper's eq. 3, integrated by RK4
 //! with the input held over each step.
 
-use crate::dynamics::{forward_dynamics, forward_dynamics_mv, Data, SingularMassMatrix};
+use crate::dynamics::{
+    forward_dynamics, forward_dynamics_mv, forward_dynamics_near_mv, Data, SingularMassMatrix,
+};
 use crate::integrate::rk4_second_order;
 use crate::kernel::{head, head_mut};
 use crate::model::{Model, MAX_JOINTS};
@@ -113,8 +115,17 @@ fn plant_step_n<const N: usize>(
     locked: Option<&[bool; N]>,
     h: f64,
 ) -> Result<(), SingularMassMatrix> {
-    rk4_second_order(q, qd, h, |q, qd, qdd| {
-        forward_dynamics_mv(model, data, q, qd, torque, locked, qdd)
+    // the first stage is at q0; the others near it, so their sines and cosines follow from
+    // those of q0 (Data::update_rotations_near)
+    let q0 = *q;
+    let mut base = None;
+    rk4_second_order(q, qd, h, |qs, vs, qdd| match &base {
+        None => {
+            forward_dynamics_mv(model, data, qs, vs, torque, locked, qdd)?;
+            base = Some(data.sin_cos::<N>());
+            Ok(())
+        }
+        Some(b) => forward_dynamics_near_mv(model, data, b, &q0, qs, vs, torque, locked, qdd),
     })
 }
 

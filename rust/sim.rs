@@ -110,6 +110,49 @@ pub struct Record {
     pub locked: Vec<f64>,
 }
 
+/// Running maxima of |r| per residual family and channel, over [watch_from, split) and from
+/// split on: what a campaign keeps of a run instead of its time series.
+#[derive(Clone, Debug)]
+pub struct Peaks {
+    pub watch_from: f64,
+    pub split: f64,
+    /// Per family (luenberger, momentum, innovation, bank): empty when the family is off.
+    pub before: [Vec<f64>; FAMILIES],
+    pub after: [Vec<f64>; FAMILIES],
+}
+
+impl Peaks {
+    pub fn new(watch_from: f64, split: f64) -> Self {
+        Peaks {
+            watch_from,
+            split,
+            before: Default::default(),
+            after: Default::default(),
+        }
+    }
+
+    fn update(&mut self, t: f64, residuals: &[Option<&[f64]>; FAMILIES]) {
+        if t < self.watch_from {
+            return;
+        }
+        let side = if t < self.split {
+            &mut self.before
+        } else {
+            &mut self.after
+        };
+        for (peak, r) in side.iter_mut().zip(residuals) {
+            if let Some(r) = r {
+                if peak.is_empty() {
+                    peak.resize(r.len(), 0.0);
+                }
+                for (p, x) in peak.iter_mut().zip(r.iter()) {
+                    *p = p.max(x.abs());
+                }
+            }
+        }
+    }
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub enum SimError {
     Config(String),
@@ -191,6 +234,8 @@ pub struct Simulation {
     stuck: Vec<Option<f64>>,
     rng: ChaCha8Rng,
     pub decision: Decision,
+    /// When set, `run` keeps the residual peaks here and records no time series.
+    pub peaks: Option<Peaks>,
     // scratch
     y: Vec<f64>,
     y_hat: DVector<f64>,
@@ -377,6 +422,7 @@ impl Simulation {
             locked_prev: vec![false; n],
             stuck: vec![None; nf],
             rng,
+            peaks: None,
             y: vec![0.0; n],
             y_hat: DVector::zeros(n),
             qd_hat: DVector::zeros(n),
@@ -507,7 +553,11 @@ impl Simulation {
         let steps = ((t_end - self.t) / h - 1e-9).ceil().max(0.0) as usize;
         let every = self.cfg.record_every;
         let mut rec = Record::default();
-        let cap = steps / every + 2;
+        let cap = if self.peaks.is_some() {
+            0
+        } else {
+            steps / every + 2
+        };
         for buf in [
             &mut rec.q,
             &mut rec.qd,
@@ -646,7 +696,9 @@ impl Simulation {
             };
             let (det, iso) = self.decision.update(t, fams, &mut mass);
             // record
-            if self.step % every as u64 == 0 {
+            if let Some(p) = &mut self.peaks {
+                p.update(t, &fams);
+            } else if self.step % every as u64 == 0 {
                 rec.t.push(t);
                 rec.q.extend_from_slice(&self.x[..n]);
                 rec.qd.extend_from_slice(&self.x[n..]);

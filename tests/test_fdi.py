@@ -215,6 +215,33 @@ def test_paper_saturation_target(paper):
     assert lue["detection"] is not None and lue["detection"][0] - 3.0 > 5e-3
 
 
+def test_batch_peaks_are_the_maxima_of_the_recorded_residuals(motion):
+    """Campaign runs keep only running maxima of |r| (no time series): they equal the maxima
+    of the recorded run's residuals before and after the split, family by family."""
+    setup, thr = motion
+    f = Fault("actuator_torque", 2, MOTION_ONSET, 5.0)
+    t_end, watch_from = MOTION_ONSET + 0.05, 0.1
+    out = setup.run_batch(
+        [([f], SEED)], t_end, thresholds=thr.for_decision(), watch_from=watch_from
+    )[0]
+    res = setup.closed_loop([f], SEED, thr.for_decision()).run(t_end)
+    t = res.t
+    series = {
+        "luenberger": res.r_luenberger,
+        "momentum": res.r_momentum,
+        "innovation": res.r_innovation,
+        "observer_bank": res.r_bank,
+    }
+    before, after = (t >= watch_from) & (t < MOTION_ONSET), t >= MOTION_ONSET
+    assert before.any() and after.any()
+    for fam, r in series.items():
+        assert r is not None, fam
+        np.testing.assert_array_equal(out["peak_before"][fam], np.abs(r[before]).max(axis=0))
+        np.testing.assert_array_equal(out["peak_after"][fam], np.abs(r[after]).max(axis=0))
+    # the fault shows: joint 2's momentum channel peaks well above its motion level after it
+    assert out["peak_after"]["momentum"][1] > 5 * out["peak_before"]["momentum"][1]
+
+
 def test_faults_that_need_motion_are_invisible_at_rest(paper):
     setup, thr = paper
     faults = [
