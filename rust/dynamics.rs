@@ -13,77 +13,174 @@
 //! functions do not allocate.
 //!
 //! The per-step kernels (`rnea`, `crba`, `forward_dynamics`, `momentum_terms`) are generic over
-//! the number of joints `N` and dispatched once per call on the model's n (`with_n!`): with n a
-//! compile-time constant the loops unroll and the bounds checks go, which halves their cost
-//! on a 5-joint arm. They also use that the joint axis is z in its own frame: products with
-//! z are written out instead of multiplied through. On x86-64 CPUs with FMA and AVX2 (checked
-//! at run time, so one build runs everywhere) they run a copy compiled for those instructions,
-//! about 20 % faster; results then differ from the plain copy in the last bits only.
+//! the number of joints `N`, dispatched once per call on the model's n (`with_n!`): with n a
+//! compile-time constant the loops unroll and the bounds checks go. They read the model's
+//! constants from `KernelModel` (computed once when the model loads) and use that the joint
+//! axis is z in its own frame: products with z are written out instead of multiplied
+//! through. On x86-64 CPUs with FMA and AVX2 (checked at run time, so one build runs
+//! everywhere) they run a copy compiled for those instructions; it performs the same IEEE
+//! operations, so the results are the same bit for bit.
+//!
+//! The forward dynamics is also generic over the scalar (`lanes::Real`): with `F64x4` it
+//! computes four independent states at once, lane for lane what the scalar kernel computes
+//! (campaigns run their simulations four in lockstep).
 
 use crate::kernel::{head, head_mut};
 use crate::kinematics::{world_frames, MdhRotation};
-use crate::model::{Joint, Model, MAX_JOINTS};
+use crate::lanes::{F64x4, Real, LANES};
+use crate::model::{Model, MAX_JOINTS};
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, SMatrix, SVector, Vector3, Vector6};
 
 /// Fixed-capacity square matrix and vector of the hot path (unused rows padded).
-pub type MatN = SMatrix<f64, MAX_JOINTS, MAX_JOINTS>;
-pub type VecN = SVector<f64, MAX_JOINTS>;
+pub type MatN<T = f64> = SMatrix<T, MAX_JOINTS, MAX_JOINTS>;
+pub type VecN<T = f64> = SVector<T, MAX_JOINTS>;
 
-#[inline(always)]
-fn joints<const N: usize>(model: &Model) -> &[Joint; N] {
-    model
-        .joints
-        .as_slice()
-        .try_into()
-        .expect("N is the model's n")
+/// The constants of one joint the kernels read, as scalars of type `T`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KernelJoint<T> {
+    pub theta: T,
+    pub sin_alpha: T,
+    pub cos_alpha: T,
+    /// Origin of this frame in its parent, (d, −r sin α, r cos α) (m).
+    pub origin: Vector3<T>,
+    pub mass: T,
+    /// Centre of mass (m) and inertia about it (kg m²), in the joint's frame.
+    pub com: Vector3<T>,
+    pub inertia: Matrix3<T>,
+    /// First moment of mass m c (kg m).
+    pub first_moment: Vector3<T>,
+    /// Inertia about the frame origin, I − m [c]×[c]× (kg m²).
+    pub inertia_origin: Matrix3<T>,
+    /// Ia N² (kg m²) and Fv N² (N m s/rad), joint side.
+    pub armature: T,
+    pub damping: T,
+}
+
+/// The model's constants for the kernels: built once from a `Model` (`f64`), or lane by lane
+/// from several models (`F64x4`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct KernelModel<T> {
+    pub joints: Vec<KernelJoint<T>>,
+    pub gravity: Vector3<T>,
+}
+
+impl KernelModel<f64> {
+    pub fn from_model(model: &Model) -> Self {
+        let joints = model
+            .joints
+            .iter()
+            .map(|j| {
+                let cx = j.com.cross_matrix();
+                KernelJoint {
+                    theta: j.theta,
+                    sin_alpha: j.sin_alpha,
+                    cos_alpha: j.cos_alpha,
+                    origin: Vector3::new(j.d, -j.r * j.sin_alpha, j.r * j.cos_alpha),
+                    mass: j.mass,
+                    com: j.com,
+                    inertia: j.inertia,
+                    first_moment: j.mass * j.com,
+                    inertia_origin: j.inertia - j.mass * cx * cx,
+                    armature: j.armature(),
+                    damping: j.damping(),
+                }
+            })
+            .collect();
+        KernelModel {
+            joints,
+            gravity: model.gravity,
+        }
+    }
+}
+
+impl<T: Real> KernelModel<T> {
+    pub fn n(&self) -> usize {
+        self.joints.len()
+    }
+
+    /// Lane by lane from scalar models of equal n: lane l holds `models[l]`.
+    pub fn from_lanes<const L: usize>(
+        models: [&KernelModel<f64>; L],
+        lane: impl Fn([f64; L]) -> T,
+    ) -> Self {
+        let n = models[0].n();
+        assert!(
+            models.iter().all(|m| m.n() == n),
+            "lanes of different joint counts"
+        );
+        let v3 = |f: &dyn Fn(&KernelModel<f64>) -> Vector3<f64>| {
+            Vector3::from_fn(|r, _| lane(models.map(|m| f(m)[r])))
+        };
+        let joints = (0..n)
+            .map(|i| {
+                let s = |f: fn(&KernelJoint<f64>) -> f64| lane(models.map(|m| f(&m.joints[i])));
+                let v = |f: fn(&KernelJoint<f64>) -> Vector3<f64>| {
+                    Vector3::from_fn(|r, _| lane(models.map(|m| f(&m.joints[i])[r])))
+                };
+                let mat = |f: fn(&KernelJoint<f64>) -> Matrix3<f64>| {
+                    Matrix3::from_fn(|r, c| lane(models.map(|m| f(&m.joints[i])[(r, c)])))
+                };
+                KernelJoint {
+                    theta: s(|j| j.theta),
+                    sin_alpha: s(|j| j.sin_alpha),
+                    cos_alpha: s(|j| j.cos_alpha),
+                    origin: v(|j| j.origin),
+                    mass: s(|j| j.mass),
+                    com: v(|j| j.com),
+                    inertia: mat(|j| j.inertia),
+                    first_moment: v(|j| j.first_moment),
+                    inertia_origin: mat(|j| j.inertia_origin),
+                    armature: s(|j| j.armature),
+                    damping: s(|j| j.damping),
+                }
+            })
+            .collect();
+        KernelModel {
+            joints,
+            gravity: v3(&|m| m.gravity),
+        }
+    }
+
+    #[inline(always)]
+    fn joints<const N: usize>(&self) -> &[KernelJoint<T>; N] {
+        self.joints
+            .as_slice()
+            .try_into()
+            .expect("N is the model's n")
+    }
 }
 
 /// z × v for the joint axis z = (0, 0, 1).
 #[inline(always)]
-fn z_cross(v: &Vector3<f64>) -> Vector3<f64> {
-    Vector3::new(-v[1], v[0], 0.0)
+fn z_cross<T: Real>(v: &Vector3<T>) -> Vector3<T> {
+    Vector3::new(-v[1], v[0], T::zero())
 }
 
-/// Scratch space for the dynamics of one model.
+/// Scratch space for the dynamics of one model (`T = F64x4`: of four states at once).
 #[derive(Clone, Debug)]
-pub struct Data {
+pub struct Data<T: Real = f64> {
     n: usize,
-    rot: [MdhRotation; MAX_JOINTS],
-    omega: [Vector3<f64>; MAX_JOINTS],
-    domega: [Vector3<f64>; MAX_JOINTS],
-    acc: [Vector3<f64>; MAX_JOINTS],
-    force: [Vector3<f64>; MAX_JOINTS],
-    moment: [Vector3<f64>; MAX_JOINTS],
+    rot: [MdhRotation<T>; MAX_JOINTS],
+    omega: [Vector3<T>; MAX_JOINTS],
+    domega: [Vector3<T>; MAX_JOINTS],
+    acc: [Vector3<T>; MAX_JOINTS],
+    force: [Vector3<T>; MAX_JOINTS],
+    moment: [Vector3<T>; MAX_JOINTS],
     // composite inertias: mass, first moment, rotational inertia about the frame origin
-    cmass: [f64; MAX_JOINTS],
-    cfirst: [Vector3<f64>; MAX_JOINTS],
-    cinertia: [Matrix3<f64>; MAX_JOINTS],
+    cmass: [T; MAX_JOINTS],
+    cfirst: [Vector3<T>; MAX_JOINTS],
+    cinertia: [Matrix3<T>; MAX_JOINTS],
     /// Mass matrix of the last `crba` call, in the top-left n x n block (the motorised,
     /// constrained and factorized one after `forward_dynamics`).
-    pub h: MatN,
+    pub h: MatN<T>,
     /// Joint torques of the last `rnea` call (first n entries).
-    pub tau: VecN,
-    rhs: VecN,
+    pub tau: VecN<T>,
+    rhs: VecN<T>,
 }
 
-impl Data {
+impl Data<f64> {
     pub fn new(model: &Model) -> Self {
-        let n = model.n();
-        Data {
-            n,
-            rot: [MdhRotation::IDENTITY; MAX_JOINTS],
-            omega: [Vector3::zeros(); MAX_JOINTS],
-            domega: [Vector3::zeros(); MAX_JOINTS],
-            acc: [Vector3::zeros(); MAX_JOINTS],
-            force: [Vector3::zeros(); MAX_JOINTS],
-            moment: [Vector3::zeros(); MAX_JOINTS],
-            cmass: [0.0; MAX_JOINTS],
-            cfirst: [Vector3::zeros(); MAX_JOINTS],
-            cinertia: [Matrix3::zeros(); MAX_JOINTS],
-            h: MatN::zeros(),
-            tau: VecN::zeros(),
-            rhs: VecN::zeros(),
-        }
+        Data::with_joints(model.n())
     }
 
     /// H(q) of the last `crba` call as an n x n matrix.
@@ -96,12 +193,44 @@ impl Data {
         DVector::from_fn(self.n, |i, _| self.tau[i])
     }
 
+    fn check(&self, model: &Model) {
+        assert_eq!(self.n, model.n(), "Data built for another model");
+    }
+}
+
+impl<T: Real> Data<T> {
+    /// The workspace for `n` joints.
+    pub fn with_joints(n: usize) -> Self {
+        let rot = MdhRotation {
+            ct: T::one(),
+            st: T::zero(),
+            ca: T::one(),
+            sa: T::zero(),
+        };
+        Data {
+            n,
+            rot: [rot; MAX_JOINTS],
+            omega: [Vector3::zeros(); MAX_JOINTS],
+            domega: [Vector3::zeros(); MAX_JOINTS],
+            acc: [Vector3::zeros(); MAX_JOINTS],
+            force: [Vector3::zeros(); MAX_JOINTS],
+            moment: [Vector3::zeros(); MAX_JOINTS],
+            cmass: [T::zero(); MAX_JOINTS],
+            cfirst: [Vector3::zeros(); MAX_JOINTS],
+            cinertia: [Matrix3::zeros(); MAX_JOINTS],
+            h: MatN::zeros(),
+            tau: VecN::zeros(),
+            rhs: VecN::zeros(),
+        }
+    }
+
     /// The rotations R_i = Rot_x(α_i) Rot_z(θ_i + q_i) of every joint at `q`.
     #[inline(always)]
-    fn update_rotations<const N: usize>(&mut self, joints: &[Joint; N], q: &[f64; N]) {
+    fn update_rotations<const N: usize>(&mut self, joints: &[KernelJoint<T>; N], q: &[T; N]) {
         for i in 0..N {
             let j = &joints[i];
-            let (st, ct) = (j.theta + q[i]).sin_cos();
+            let z = T::zero();
+            let (st, ct) = T::map4(j.theta + q[i], z, z, z, |a, _, _, _| a.sin_cos());
             self.rot[i] = MdhRotation {
                 ct,
                 st,
@@ -119,24 +248,26 @@ impl Data {
     #[inline(always)]
     fn update_rotations_near<const N: usize>(
         &mut self,
-        joints: &[Joint; N],
-        base: &[(f64, f64); N],
-        q0: &[f64; N],
-        q: &[f64; N],
+        joints: &[KernelJoint<T>; N],
+        base: &[(T, T); N],
+        q0: &[T; N],
+        q: &[T; N],
     ) {
         for i in 0..N {
             let j = &joints[i];
             let d = q[i] - q0[i];
-            let (st, ct) = if d.abs() <= 1.0 / 64.0 {
-                let (s0, c0) = base[i];
-                let (sd, one_minus_cd) = small_angle_sin_cos(d);
-                (
-                    s0 + (c0 * sd - s0 * one_minus_cd),
-                    c0 - (s0 * sd + c0 * one_minus_cd),
-                )
-            } else {
-                (j.theta + q[i]).sin_cos()
-            };
+            let (s0, c0) = base[i];
+            let (st, ct) = T::map4(s0, c0, d, j.theta + q[i], |s0, c0, d, angle| {
+                if d.abs() <= 1.0 / 64.0 {
+                    let (sd, one_minus_cd) = small_angle_sin_cos(d);
+                    (
+                        s0 + (c0 * sd - s0 * one_minus_cd),
+                        c0 - (s0 * sd + c0 * one_minus_cd),
+                    )
+                } else {
+                    angle.sin_cos()
+                }
+            });
             self.rot[i] = MdhRotation {
                 ct,
                 st,
@@ -148,12 +279,8 @@ impl Data {
 
     /// sin and cos of θ_i + q_i of the last call, joint by joint.
     #[inline(always)]
-    pub(crate) fn sin_cos<const N: usize>(&self) -> [(f64, f64); N] {
+    pub(crate) fn sin_cos<const N: usize>(&self) -> [(T, T); N] {
         std::array::from_fn(|i| (self.rot[i].st, self.rot[i].ct))
-    }
-
-    fn check(&self, model: &Model) {
-        assert_eq!(self.n, model.n(), "Data built for another model");
     }
 }
 
@@ -198,24 +325,24 @@ fn rnea_n<const N: usize>(
     qdd: &[f64; N],
     gravity_scale: f64,
 ) {
-    let js = joints::<N>(model);
-    data.update_rotations(js, q);
-    rnea_at_rotations(model, js, data, qd, Some(qdd), gravity_scale);
+    let km = model.kernel();
+    data.update_rotations(km.joints::<N>(), q);
+    rnea_at_rotations(km, data, qd, Some(qdd), gravity_scale);
 }
 
 /// `rnea` with the rotations of `data` already at q; `qdd` None means q̈ = 0.
 #[inline(always)]
-fn rnea_at_rotations<const N: usize>(
-    model: &Model,
-    js: &[Joint; N],
-    data: &mut Data,
-    qd: &[f64; N],
-    qdd: Option<&[f64; N]>,
+fn rnea_at_rotations<T: Real, const N: usize>(
+    km: &KernelModel<T>,
+    data: &mut Data<T>,
+    qd: &[T; N],
+    qdd: Option<&[T; N]>,
     gravity_scale: f64,
 ) {
+    let js = km.joints::<N>();
     let mut w_prev = Vector3::zeros();
     let mut dw_prev = Vector3::zeros();
-    let mut a_prev = -gravity_scale * model.gravity;
+    let mut a_prev = km.gravity * T::splat(-gravity_scale);
     for i in 0..N {
         let r = data.rot[i];
         let j = &js[i];
@@ -235,7 +362,7 @@ fn rnea_at_rotations<const N: usize>(
         let a = r.tr_mul(&(dw_prev.cross(&p) + w_prev.cross(&w_prev.cross(&p)) + a_prev));
         let c = j.com;
         let ac = a + dw.cross(&c) + w.cross(&w.cross(&c));
-        data.force[i] = j.mass * ac;
+        data.force[i] = ac * j.mass;
         data.moment[i] = j.inertia * dw + w.cross(&(j.inertia * w));
         w_prev = w;
         dw_prev = dw;
@@ -270,14 +397,14 @@ multiversion!(fn crba_mv<const N>(model: &Model, data: &mut Data, q: &[f64; N]) 
 
 #[inline(always)]
 fn crba_n<const N: usize>(model: &Model, data: &mut Data, q: &[f64; N]) {
-    let js = joints::<N>(model);
-    data.update_rotations(js, q);
-    crba_at_rotations(js, data);
+    let km = model.kernel();
+    data.update_rotations(km.joints::<N>(), q);
+    crba_at_rotations(km.joints::<N>(), data);
 }
 
 /// `crba` with the rotations of `data` already at q.
 #[inline(always)]
-fn crba_at_rotations<const N: usize>(js: &[Joint; N], data: &mut Data) {
+fn crba_at_rotations<T: Real, const N: usize>(js: &[KernelJoint<T>; N], data: &mut Data<T>) {
     for i in 0..N {
         data.cmass[i] = js[i].mass;
         data.cfirst[i] = js[i].first_moment;
@@ -289,12 +416,12 @@ fn crba_at_rotations<const N: usize>(js: &[Joint; N], data: &mut Data) {
         let rh = r.mul(&data.cfirst[i]);
         // parallel-axis shift by p of a body with first moment rh:
         // −m[p]×[p]× − [p]×[rh]× − [rh]×[p]× = m(pᵀp 1 − p pᵀ) + 2(p·rh) 1 − p rhᵀ − rh pᵀ
-        let shift = Matrix3::from_diagonal_element(m * p.dot(&p) + 2.0 * p.dot(&rh))
-            - (m * p + rh) * p.transpose()
+        let shift = Matrix3::from_diagonal_element(m * p.dot(&p) + T::splat(2.0) * p.dot(&rh))
+            - (p * m + rh) * p.transpose()
             - p * rh.transpose();
         let inertia = r.congruence(&data.cinertia[i]) + shift;
         data.cmass[i - 1] += m;
-        data.cfirst[i - 1] += rh + m * p;
+        data.cfirst[i - 1] += rh + p * m;
         data.cinertia[i - 1] += inertia;
     }
     for i in 0..N {
@@ -362,9 +489,9 @@ fn forward_dynamics_n<const N: usize>(
     locked: Option<&[bool; N]>,
     qdd: &mut [f64; N],
 ) -> Result<(), SingularMassMatrix> {
-    let js = joints::<N>(model);
-    data.update_rotations(js, q);
-    forward_dynamics_at_rotations(model, data, qd, torque, locked, qdd)
+    let km = model.kernel();
+    data.update_rotations(km.joints::<N>(), q);
+    forward_dynamics_at_rotations(km, data, qd, torque, locked, qdd)
 }
 
 multiversion!(
@@ -395,41 +522,93 @@ fn forward_dynamics_near_n<const N: usize>(
     locked: Option<&[bool; N]>,
     qdd: &mut [f64; N],
 ) -> Result<(), SingularMassMatrix> {
-    data.update_rotations_near(joints::<N>(model), base, q0, q);
-    forward_dynamics_at_rotations(model, data, qd, torque, locked, qdd)
+    let km = model.kernel();
+    data.update_rotations_near(km.joints::<N>(), base, q0, q);
+    forward_dynamics_at_rotations(km, data, qd, torque, locked, qdd)
+}
+
+/// Four forward dynamics at once, lane l for the state, torque and locks of lane l, with the
+/// model constants of `km` (see `KernelModel::from_lanes`). With `near` = (sines and cosines,
+/// q0) the rotations come from a nearby q0, as in `forward_dynamics_near_mv`. Lane l computes
+/// bit for bit what `forward_dynamics` computes for it. A lane whose mass matrix is not
+/// positive definite fails the whole call.
+pub(crate) fn forward_dynamics_lanes<const N: usize>(
+    km: &KernelModel<F64x4>,
+    data: &mut Data<F64x4>,
+    near: Option<(&[(F64x4, F64x4); N], &[F64x4; N])>,
+    q: &[F64x4; N],
+    qd: &[F64x4; N],
+    torque: &[F64x4; N],
+    locked: Option<&[[bool; LANES]; N]>,
+    qdd: &mut [F64x4; N],
+) -> Result<(), SingularMassMatrix> {
+    forward_dynamics_lanes_mv(km, data, near, q, qd, torque, locked, qdd)
+}
+
+multiversion!(
+    #[allow(clippy::too_many_arguments)]
+    fn forward_dynamics_lanes_mv<const N>(
+    km: &KernelModel<F64x4>,
+    data: &mut Data<F64x4>,
+    near: Option<(&[(F64x4, F64x4); N], &[F64x4; N])>,
+    q: &[F64x4; N],
+    qd: &[F64x4; N],
+    torque: &[F64x4; N],
+    locked: Option<&[[bool; LANES]; N]>,
+    qdd: &mut [F64x4; N],
+) -> Result<(), SingularMassMatrix> => forward_dynamics_lanes_n);
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn forward_dynamics_lanes_n<const N: usize>(
+    km: &KernelModel<F64x4>,
+    data: &mut Data<F64x4>,
+    near: Option<(&[(F64x4, F64x4); N], &[F64x4; N])>,
+    q: &[F64x4; N],
+    qd: &[F64x4; N],
+    torque: &[F64x4; N],
+    locked: Option<&[[bool; LANES]; N]>,
+    qdd: &mut [F64x4; N],
+) -> Result<(), SingularMassMatrix> {
+    match near {
+        None => data.update_rotations(km.joints::<N>(), q),
+        Some((base, q0)) => data.update_rotations_near(km.joints::<N>(), base, q0, q),
+    }
+    forward_dynamics_at_rotations(km, data, qd, torque, locked, qdd)
 }
 
 /// `forward_dynamics` with the rotations of `data` already at q.
 #[inline(always)]
-fn forward_dynamics_at_rotations<const N: usize>(
-    model: &Model,
-    data: &mut Data,
-    qd: &[f64; N],
-    torque: &[f64; N],
-    locked: Option<&[bool; N]>,
-    qdd: &mut [f64; N],
+fn forward_dynamics_at_rotations<T: Real, const N: usize>(
+    km: &KernelModel<T>,
+    data: &mut Data<T>,
+    qd: &[T; N],
+    torque: &[T; N],
+    locked: Option<&[T::Mask; N]>,
+    qdd: &mut [T; N],
 ) -> Result<(), SingularMassMatrix> {
-    let js = joints::<N>(model);
-    rnea_at_rotations(model, js, data, qd, None, 1.0);
+    let js = km.joints::<N>();
+    rnea_at_rotations(km, data, qd, None, 1.0);
     crba_at_rotations(js, data);
     for i in 0..N {
         let j = &js[i];
-        data.h[(i, i)] += j.armature();
-        data.rhs[i] = torque[i] - data.tau[i] - j.damping() * qd[i];
+        data.h[(i, i)] += j.armature;
+        data.rhs[i] = torque[i] - data.tau[i] - j.damping * qd[i];
     }
     if let Some(locked) = locked {
+        let (zero, one) = (T::zero(), T::one());
         for i in 0..N {
-            if locked[i] {
-                for k in 0..N {
-                    data.h[(i, k)] = 0.0;
-                    data.h[(k, i)] = 0.0;
+            for k in 0..N {
+                if k != i {
+                    data.h[(i, k)] = T::select(locked[i], zero, data.h[(i, k)]);
+                    data.h[(k, i)] = T::select(locked[i], zero, data.h[(k, i)]);
                 }
-                data.h[(i, i)] = 1.0;
-                data.rhs[i] = 0.0;
             }
+            data.h[(i, i)] = T::select(locked[i], one, data.h[(i, i)]);
+            data.rhs[i] = T::select(locked[i], zero, data.rhs[i]);
         }
     }
-    ldlt_solve_n::<N>(&mut data.h, &mut data.rhs)?;
+    ldlt_solve_n::<T, N>(&mut data.h, &mut data.rhs)?;
     qdd.copy_from_slice(&data.rhs.as_slice()[..N]);
     Ok(())
 }
@@ -481,12 +660,13 @@ fn momentum_terms_n<const N: usize>(
     ctqd: &mut [f64; N],
     g: &mut [f64; N],
 ) {
-    let js = joints::<N>(model);
+    let km = model.kernel();
+    let js = km.joints::<N>();
     data.update_rotations(js, q);
     // forward: velocities (omega, origin velocity in `acc`), gravity in `domega`
     let mut w_prev = Vector3::zeros();
     let mut v_prev = Vector3::zeros();
-    let mut g_prev = model.gravity;
+    let mut g_prev = km.gravity;
     for i in 0..N {
         let r = data.rot[i];
         let w_in = r.tr_mul(&w_prev);
@@ -522,7 +702,7 @@ fn momentum_terms_n<const N: usize>(
         data.moment[i] = ang;
         data.cmass[i] = mass;
         data.cfirst[i] = first;
-        p[i] = ang[2] + j.armature() * qd[i];
+        p[i] = ang[2] + j.armature * qd[i];
         ctqd[i] = -(z_cross(&w).dot(&ang) + z_cross(&v).dot(&lin_sub));
         g[i] = -first.cross(&data.domega[i])[2];
     }
@@ -532,22 +712,25 @@ fn momentum_terms_n<const N: usize>(
 /// in-place LDLᵀ factorization (`h` is overwritten, `b` becomes x). A fixed-capacity,
 /// allocation-free kernel for n ≤ 7: nalgebra's generic Cholesky costs about 5x more here.
 pub fn ldlt_solve_in_place(h: &mut MatN, b: &mut VecN, n: usize) -> Result<(), SingularMassMatrix> {
-    with_n!(n, N => ldlt_solve_n::<N>(h, b))
+    with_n!(n, N => ldlt_solve_n::<f64, N>(h, b))
 }
 
 #[inline(always)]
-fn ldlt_solve_n<const N: usize>(h: &mut MatN, b: &mut VecN) -> Result<(), SingularMassMatrix> {
-    let mut inv_d = [0.0; N];
+fn ldlt_solve_n<T: Real, const N: usize>(
+    h: &mut MatN<T>,
+    b: &mut VecN<T>,
+) -> Result<(), SingularMassMatrix> {
+    let mut inv_d = [T::zero(); N];
     for j in 0..N {
         let mut dj = h[(j, j)];
         for k in 0..j {
             dj -= h[(j, k)] * h[(j, k)] * h[(k, k)];
         }
-        if !(dj > 0.0) {
+        if !dj.all_positive() {
             return Err(SingularMassMatrix);
         }
         h[(j, j)] = dj;
-        inv_d[j] = 1.0 / dj;
+        inv_d[j] = T::one() / dj;
         for i in j + 1..N {
             let mut lij = h[(i, j)];
             for k in 0..j {
@@ -558,15 +741,18 @@ fn ldlt_solve_n<const N: usize>(h: &mut MatN, b: &mut VecN) -> Result<(), Singul
     }
     for i in 0..N {
         for k in 0..i {
-            b[i] -= h[(i, k)] * b[k];
+            let t = h[(i, k)] * b[k];
+            b[i] -= t;
         }
     }
     for i in 0..N {
-        b[i] *= inv_d[i];
+        let t = inv_d[i];
+        b[i] *= t;
     }
     for i in (0..N).rev() {
         for k in i + 1..N {
-            b[i] -= h[(k, i)] * b[k];
+            let t = h[(k, i)] * b[k];
+            b[i] -= t;
         }
     }
     Ok(())
@@ -768,8 +954,8 @@ mod tests {
     const Q: [f64; 5] = [0.3, -0.2, 0.7, 0.1, -0.4];
     const QD: [f64; 5] = [0.5, -1.1, 0.8, 1.3, -0.7];
 
-    /// The dispatched kernels (the FMA copy where the CPU has it) and the plain copy agree to
-    /// rounding, so both builds compute the same dynamics.
+    /// The dispatched kernels (the FMA/AVX2 copy where the CPU has it) and the plain copy
+    /// perform the same IEEE operations: their results are equal bit for bit.
     #[test]
     fn dispatched_and_plain_kernels_agree() {
         let m = paper5();
@@ -809,11 +995,91 @@ mod tests {
         }
     }
 
+    /// Four lanes of forward dynamics (different models, states, torques and locks) give,
+    /// lane for lane, the scalar kernel's results bit for bit, directly and near a q0.
+    #[test]
+    fn lanes_compute_the_scalar_forward_dynamics_bit_for_bit() {
+        let base = paper5();
+        let models: Vec<Model> = (0..LANES)
+            .map(|l| {
+                let mut spec = base.spec.clone();
+                spec.joints[2].link.mass *= 1.0 + 0.1 * l as f64;
+                spec.joints[4].motor.viscous_friction *= 1.0 + 0.2 * l as f64;
+                Model::from_spec(spec, "lane").unwrap()
+            })
+            .collect();
+        let km = KernelModel::<F64x4>::from_lanes([0, 1, 2, 3].map(|l| models[l].kernel()), F64x4);
+        let lane = |f: &dyn Fn(usize, usize) -> f64| -> [F64x4; 5] {
+            std::array::from_fn(|i| F64x4(std::array::from_fn(|l| f(l, i))))
+        };
+        let q0 = lane(&|l, i| Q[i] + 0.3 * l as f64);
+        let q = lane(&|l, i| {
+            Q[i] + 0.3 * l as f64 + 1e-3 * (i as f64 - 2.0) + if l == 3 { 0.1 } else { 0.0 }
+        });
+        let qd = lane(&|l, i| QD[i] * (1.0 - 0.2 * l as f64));
+        let tau = lane(&|l, i| [0.5, 27.0, 7.0, 0.1, -0.2][i] + l as f64);
+        let locks: [[bool; LANES]; 5] = std::array::from_fn(|i| {
+            std::array::from_fn(|l| (l == 1 && i == 2) || (l == 2 && i != 0))
+        });
+        let mut dl = Data::<F64x4>::with_joints(5);
+        for with_locks in [false, true] {
+            let locked = with_locks.then_some(&locks);
+            let mut a = [F64x4::default(); 5];
+            forward_dynamics_lanes(&km, &mut dl, None, &q0, &qd, &tau, locked, &mut a).unwrap();
+            let sc = dl.sin_cos::<5>();
+            let mut a_near = [F64x4::default(); 5];
+            forward_dynamics_lanes(
+                &km,
+                &mut dl,
+                Some((&sc, &q0)),
+                &q,
+                &qd,
+                &tau,
+                locked,
+                &mut a_near,
+            )
+            .unwrap();
+            for l in 0..LANES {
+                let m = &models[l];
+                let mut d = Data::new(m);
+                let pick = |v: &[F64x4; 5]| -> [f64; 5] { std::array::from_fn(|i| v[i].0[l]) };
+                let lk: [bool; 5] = std::array::from_fn(|i| locks[i][l]);
+                let lk = with_locks.then_some(&lk);
+                let mut s = [0.0; 5];
+                forward_dynamics_n::<5>(m, &mut d, &pick(&q0), &pick(&qd), &pick(&tau), lk, &mut s)
+                    .unwrap();
+                assert_eq!(pick(&a), s, "lane {l}");
+                let base = d.sin_cos::<5>();
+                let mut s_near = [0.0; 5];
+                forward_dynamics_near_n::<5>(
+                    m,
+                    &mut d,
+                    &base,
+                    &pick(&q0),
+                    &pick(&q),
+                    &pick(&qd),
+                    &pick(&tau),
+                    lk,
+                    &mut s_near,
+                )
+                .unwrap();
+                assert_eq!(pick(&a_near), s_near, "lane {l}, near");
+                if with_locks {
+                    for i in 0..5 {
+                        if locks[i][l] {
+                            assert_eq!(s[i], 0.0);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
     /// Rotations near a known angle (the later RK4 stages) match `sin_cos` of the angle.
     #[test]
     fn rotations_near_a_known_angle_match_sin_cos() {
         let m = paper5();
-        let js = joints::<5>(&m);
+        let js = m.kernel().joints::<5>();
         let mut d = Data::new(&m);
         let mut worst: f64 = 0.0;
         for k in 0..2000 {

@@ -3,7 +3,8 @@
 //! `with_n!` turns the model's n (1..=7) into a `const N`, so a kernel written for `N` joints
 //! unrolls its loops and drops its bounds checks; `multiversion!` wraps a kernel so that, on
 //! x86-64 CPUs with FMA and AVX2 (checked at run time: one build runs everywhere), a copy
-//! compiled for those instructions runs instead, with results that differ in the last bits.
+//! compiled for those instructions runs instead. It performs the same IEEE operations (Rust
+//! does not fuse a multiply and an add on its own), so its results are the same bit for bit.
 
 /// Run `$body` with `$N` a `const usize` equal to `$n` (1..=MAX_JOINTS, validated by `Model`).
 macro_rules! with_n {

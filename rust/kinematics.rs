@@ -1,6 +1,7 @@
 //! Frame transforms (modified Denavit-Hartenberg, Khalil-Kleinfinger), forward kinematics and
 //! the geometric Jacobian of the end effector.
 
+use crate::lanes::Real;
 use crate::model::Model;
 use nalgebra::{DMatrix, Matrix3, Matrix4, Vector3};
 
@@ -25,11 +26,11 @@ pub fn transform_sc(sa: f64, ca: f64, d: f64, theta: f64, r: f64) -> (Matrix3<f6
 /// cosines: applying it, its transpose, or the congruence R I Rᵀ costs about half as much as
 /// with a full 3x3 matrix (the hot path of the dynamics).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct MdhRotation {
-    pub ct: f64,
-    pub st: f64,
-    pub ca: f64,
-    pub sa: f64,
+pub struct MdhRotation<T = f64> {
+    pub ct: T,
+    pub st: T,
+    pub ca: T,
+    pub sa: T,
 }
 
 impl MdhRotation {
@@ -40,9 +41,16 @@ impl MdhRotation {
         sa: 0.0,
     };
 
+    pub fn matrix(&self) -> Matrix3<f64> {
+        let (ct, st, ca, sa) = (self.ct, self.st, self.ca, self.sa);
+        Matrix3::new(ct, -st, 0.0, ca * st, ca * ct, -sa, sa * st, sa * ct, ca)
+    }
+}
+
+impl<T: Real> MdhRotation<T> {
     /// R v.
     #[inline(always)]
-    pub fn mul(&self, v: &Vector3<f64>) -> Vector3<f64> {
+    pub fn mul(&self, v: &Vector3<T>) -> Vector3<T> {
         let (x, y) = (
             self.ct * v[0] - self.st * v[1],
             self.st * v[0] + self.ct * v[1],
@@ -56,7 +64,7 @@ impl MdhRotation {
 
     /// Rᵀ v.
     #[inline(always)]
-    pub fn tr_mul(&self, v: &Vector3<f64>) -> Vector3<f64> {
+    pub fn tr_mul(&self, v: &Vector3<T>) -> Vector3<T> {
         let (y, z) = (
             self.ca * v[1] + self.sa * v[2],
             -self.sa * v[1] + self.ca * v[2],
@@ -70,7 +78,8 @@ impl MdhRotation {
 
     /// R m Rᵀ for a symmetric m (the result is symmetric).
     #[inline(always)]
-    pub fn congruence(&self, m: &Matrix3<f64>) -> Matrix3<f64> {
+    pub fn congruence(&self, m: &Matrix3<T>) -> Matrix3<T> {
+        let two = T::splat(2.0);
         let (c, s) = (self.ct, self.st);
         let (xx, xy, xz, yy, yz, zz) = (
             m[(0, 0)],
@@ -82,25 +91,20 @@ impl MdhRotation {
         );
         // about z
         let (cc, ss, cs) = (c * c, s * s, c * s);
-        let xx1 = cc * xx - 2.0 * cs * xy + ss * yy;
-        let yy1 = ss * xx + 2.0 * cs * xy + cc * yy;
+        let xx1 = cc * xx - two * cs * xy + ss * yy;
+        let yy1 = ss * xx + two * cs * xy + cc * yy;
         let xy1 = cs * (xx - yy) + (cc - ss) * xy;
         let xz1 = c * xz - s * yz;
         let yz1 = s * xz + c * yz;
         // about x
         let (c, s) = (self.ca, self.sa);
         let (cc, ss, cs) = (c * c, s * s, c * s);
-        let yy2 = cc * yy1 - 2.0 * cs * yz1 + ss * zz;
-        let zz2 = ss * yy1 + 2.0 * cs * yz1 + cc * zz;
+        let yy2 = cc * yy1 - two * cs * yz1 + ss * zz;
+        let zz2 = ss * yy1 + two * cs * yz1 + cc * zz;
         let yz2 = cs * (yy1 - zz) + (cc - ss) * yz1;
         let xy2 = c * xy1 - s * xz1;
         let xz2 = s * xy1 + c * xz1;
         Matrix3::new(xx1, xy2, xz2, xy2, yy2, yz2, xz2, yz2, zz2)
-    }
-
-    pub fn matrix(&self) -> Matrix3<f64> {
-        let (ct, st, ca, sa) = (self.ct, self.st, self.ca, self.sa);
-        Matrix3::new(ct, -st, 0.0, ca * st, ca * ct, -sa, sa * st, sa * ct, ca)
     }
 }
 

@@ -13,6 +13,7 @@ pub mod dynamics;
 pub mod faults;
 pub mod integrate;
 pub mod kinematics;
+pub mod lanes;
 pub mod model;
 pub mod momentum;
 pub mod observer;

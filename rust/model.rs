@@ -4,6 +4,7 @@
 //! A robot file is TOML (or the same structure as JSON, which is how Python dicts arrive).
 //! Every error names the source, the joint (1-based) and the field.
 
+use crate::dynamics::KernelModel;
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -104,12 +105,6 @@ pub struct Joint {
     pub com: Vector3<f64>,
     /// Inertia about the centre of mass, in the joint's frame (kg m²).
     pub inertia: Matrix3<f64>,
-    /// Derived: origin of this frame in its parent, (d, −r sin α, r cos α) (m).
-    pub origin: Vector3<f64>,
-    /// Derived: first moment of mass m c (kg m).
-    pub first_moment: Vector3<f64>,
-    /// Derived: inertia about the frame origin, I − m [c]×[c]× (kg m²).
-    pub inertia_origin: Matrix3<f64>,
     pub rotor_inertia: f64,
     pub viscous_friction: f64,
     pub gear_ratio: f64,
@@ -139,11 +134,17 @@ pub struct Model {
     pub spec: RobotSpec,
     pub gravity: Vector3<f64>,
     pub joints: Vec<Joint>,
+    /// The constants the dynamics kernels read, derived from `joints` and `gravity`.
+    kernel: KernelModel<f64>,
 }
 
 impl Model {
     pub fn n(&self) -> usize {
         self.joints.len()
+    }
+
+    pub fn kernel(&self) -> &KernelModel<f64> {
+        &self.kernel
     }
 
     /// Parse and validate a TOML robot description. `source` names the file in errors.
@@ -282,14 +283,10 @@ impl Model {
             let alpha = js.alpha_deg.to_radians();
             let (sin_alpha, cos_alpha) = alpha.sin_cos();
             let com = Vector3::from(js.link.com);
-            let cx = com.cross_matrix();
             joints.push(Joint {
                 alpha,
                 sin_alpha,
                 cos_alpha,
-                origin: Vector3::new(js.d, -js.r * sin_alpha, js.r * cos_alpha),
-                first_moment: js.link.mass * com,
-                inertia_origin: inertia - js.link.mass * cx * cx,
                 d: js.d,
                 theta: js.theta_deg.to_radians(),
                 r: js.r,
@@ -318,11 +315,17 @@ impl Model {
                 return Err(err(None, &field, format!("must be finite, got {v}")));
             }
         }
-        Ok(Model {
+        let mut model = Model {
             gravity: Vector3::from(spec.gravity),
             joints,
             spec,
-        })
+            kernel: KernelModel {
+                joints: Vec::new(),
+                gravity: Vector3::zeros(),
+            },
+        };
+        model.kernel = KernelModel::from_model(&model);
+        Ok(model)
     }
 
     /// Joint limits (rad) as (low, high) vectors.
