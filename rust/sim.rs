@@ -110,6 +110,19 @@ pub struct Record {
     pub locked: Vec<f64>,
 }
 
+/// What the first part of a step leaves for the rest of it.
+struct StepState {
+    t: f64,
+    /// Joint torque the residual generators assume (from the commanded voltage).
+    tau_cmd: [f64; MAX_JOINTS],
+    /// Joint torque applied to the plant (faults included).
+    tau: [f64; MAX_JOINTS],
+    locked: [bool; MAX_JOINTS],
+    bank_due: bool,
+    det: bool,
+    iso: bool,
+}
+
 /// Running maxima of |r| per residual family and channel, over [watch_from, split) and from
 /// split on: what a campaign keeps of a run instead of its time series.
 #[derive(Clone, Debug)]
@@ -549,8 +562,7 @@ impl Simulation {
         stop_on_isolation: bool,
     ) -> Result<(Record, StopReason), SimError> {
         let n = self.n();
-        let h = self.cfg.dt;
-        let steps = ((t_end - self.t) / h - 1e-9).ceil().max(0.0) as usize;
+        let steps = self.steps_to(t_end);
         let every = self.cfg.record_every;
         let mut rec = Record::default();
         let cap = if self.peaks.is_some() {
@@ -572,203 +584,13 @@ impl Simulation {
             buf.reserve(cap * n);
         }
         rec.t.reserve(cap);
-        let mut v_cmd = [0.0; MAX_JOINTS];
-        let mut v_app = [0.0; MAX_JOINTS];
-        let mut tau_cmd = [0.0; MAX_JOINTS];
-        let mut tau = [0.0; MAX_JOINTS];
-        let mut r_l = [0.0; MAX_JOINTS];
-        let mut locked = [false; MAX_JOINTS];
         let mut reason = StopReason::EndTime;
         for _ in 0..steps {
-            let t = self.t;
-            // 1. locks active now (faults and brakes)
-            locked[..n].copy_from_slice(&self.brakes);
-            faults::jammed(&self.cfg.faults, t, &mut locked[..n]);
-            if locked[..n] != self.locked_prev[..] {
-                let now = locked;
-                self.apply_locks(&now[..n])?;
-            }
-            // 2. measurement
-            for i in 0..n {
-                let mut yi = self.x[i];
-                let s = self.cfg.sensors.noise_std[i];
-                if s > 0.0 {
-                    let w: f64 = StandardNormal.sample(&mut self.rng);
-                    yi += s * w;
-                }
-                let res = self.cfg.sensors.resolution[i];
-                if res > 0.0 {
-                    yi = res * (yi / res).round();
-                }
-                self.y[i] = yi;
-            }
-            faults::apply_to_measurement(&self.cfg.faults, t, &mut self.y, &mut self.stuck);
-            // 3. residuals and estimates
-            let obs = &self.cfg.observer;
-            obs.outputs(&self.z, &mut self.y_hat, &mut self.qd_hat);
-            for i in 0..n {
-                r_l[i] = self.y[i] - self.y_hat[i];
-            }
-            if let Some(nlo) = &self.nlo {
-                nlo.innovation(&self.y, &mut self.innov);
-            }
-            // 4. control law, clipping, actuator faults
-            let c = &self.cfg.controller;
-            for i in 0..n {
-                let mut v = c.v_e[i];
-                for j in 0..n {
-                    let pos = if c.position_from_estimate[j] {
-                        self.y_hat[j]
-                    } else {
-                        self.y[j]
-                    };
-                    v -= c.kp[(i, j)] * (pos - c.q_ref[j]) + c.kv[(i, j)] * self.qd_hat[j];
-                }
-                let lim = self.plant.model.joints[i].voltage_limit;
-                v_cmd[i] = if self.brakes[i] {
-                    0.0
-                } else {
-                    v.clamp(-lim, lim)
-                };
-            }
-            v_app[..n].copy_from_slice(&v_cmd[..n]);
-            faults::apply_to_voltage(&self.cfg.faults, t, &mut v_app[..n]);
-            self.plant.motor_torque(&v_app[..n], &mut tau[..n]);
-            faults::apply_to_torque(&self.cfg.faults, t, &mut tau[..n]);
-            let res_model = &self.cfg.residuals.model;
-            for i in 0..n {
-                tau_cmd[i] = res_model.joints[i].torque_per_volt() * v_cmd[i];
-            }
-            // 5. generalized momentum at (y, q̂̇), excluded sensors replaced by estimates
-            self.y_res.copy_from_slice(&self.y);
-            for i in 0..n {
-                if self.excluded[i] {
-                    self.y_res[i] = self.y_hat[i];
-                }
-            }
-            if let Some(m) = &mut self.momentum {
-                let qd_src: &[f64] = match self.cfg.residuals.velocity_source {
-                    VelocitySource::LinearObserver => self.qd_hat.as_slice(),
-                    VelocitySource::NonlinearObserver => {
-                        &self.nlo.as_ref().expect("validated").x[n..]
-                    }
-                };
-                m.update(
-                    res_model,
-                    &mut self.res_data,
-                    &self.y_res,
-                    qd_src,
-                    &tau_cmd[..n],
-                    h,
-                );
-            }
-            // bank residuals: observer j's output error on its slowly corrected joint j
-            let bank_period = self.cfg.residuals.bank.map_or(1, |b| b.2);
-            let bank_due = !self.bank.is_empty() && self.step % bank_period as u64 == 0;
-            if bank_due {
-                for (kb, ob) in self.bank.iter().enumerate() {
-                    self.r_bank[kb] = if self.excluded[kb] {
-                        0.0
-                    } else {
-                        self.y[kb] - ob.x[kb]
-                    };
-                }
-            }
-            // 6. decision
-            let fams: [Option<&[f64]>; FAMILIES] = [
-                Some(&r_l[..n]),
-                self.momentum.as_ref().map(|m| m.r.as_slice()),
-                self.nlo.as_ref().map(|_| self.innov.as_slice()),
-                if self.bank.is_empty() {
-                    None
-                } else {
-                    Some(self.r_bank.as_slice())
-                },
-            ];
-            let (y, x_res) = (&self.y_res, &mut self.res_data);
-            let mut mass = || {
-                crba(res_model, x_res, y);
-                let mut m = x_res.mass_matrix();
-                for i in 0..n {
-                    m[(i, i)] += res_model.joints[i].armature();
-                }
-                Some(m)
-            };
-            let (det, iso) = self.decision.update(t, fams, &mut mass);
-            // record
-            if let Some(p) = &mut self.peaks {
-                p.update(t, &fams);
-            } else if self.step % every as u64 == 0 {
-                rec.t.push(t);
-                rec.q.extend_from_slice(&self.x[..n]);
-                rec.qd.extend_from_slice(&self.x[n..]);
-                rec.y.extend_from_slice(&self.y);
-                rec.q_hat.extend_from_slice(self.y_hat.as_slice());
-                rec.qd_hat.extend_from_slice(self.qd_hat.as_slice());
-                rec.v_cmd.extend_from_slice(&v_cmd[..n]);
-                rec.v_applied.extend_from_slice(&v_app[..n]);
-                rec.r_luenberger.extend_from_slice(&r_l[..n]);
-                if let Some(m) = &self.momentum {
-                    rec.r_momentum.extend_from_slice(&m.r);
-                }
-                if let Some(nlo) = &self.nlo {
-                    rec.r_innovation.extend_from_slice(&self.innov);
-                    rec.qd_nonlinear.extend_from_slice(&nlo.x[n..]);
-                }
-                if !self.bank.is_empty() {
-                    rec.r_bank.extend_from_slice(&self.r_bank);
-                }
-                rec.locked
-                    .extend(locked[..n].iter().map(|&b| if b { 1.0 } else { 0.0 }));
-            }
-            // 7. observer updates with the clipped command and y held over the step
-            obs.update(
-                &mut self.z,
-                &v_cmd[..n],
-                &self.y,
-                &mut self.dv,
-                &mut self.dy,
-                &mut self.tmp,
-            );
-            if let Some(nlo) = &mut self.nlo {
-                nlo.update(
-                    res_model,
-                    &mut self.res_data,
-                    &tau_cmd[..n],
-                    &self.y_res,
-                    &self.brakes,
-                    h,
-                )
-                .map_err(|_| SimError::Singular(t))?;
-            }
-            if bank_due {
-                let hb = h * bank_period as f64;
-                for ob in self.bank.iter_mut() {
-                    ob.update(
-                        res_model,
-                        &mut self.res_data,
-                        &tau_cmd[..n],
-                        &self.y_res,
-                        &self.brakes,
-                        hb,
-                    )
-                    .map_err(|_| SimError::Singular(t))?;
-                }
-            }
-            // 8. plant
-            self.plant
-                .step(&mut self.x, &tau[..n], Some(&locked[..n]), h)
-                .map_err(|_| SimError::Singular(t))?;
-            for i in 0..n {
-                if locked[i] {
-                    self.x[n + i] = 0.0;
-                }
-            }
-            if self.x.iter().any(|v| !v.is_finite()) {
-                return Err(SimError::NonFinite(t));
-            }
-            self.step += 1;
-            self.t = self.step as f64 * h;
+            let st = self.step_begin(&mut rec)?;
+            self.step_observers(&st)?;
+            self.step_plant(&st)?;
+            self.step_end(&st)?;
+            let (det, iso) = (st.det, st.iso);
             if (stop_on_detection && det) || (stop_on_isolation && iso) {
                 reason = if iso && stop_on_isolation {
                     StopReason::Isolation
@@ -779,5 +601,250 @@ impl Simulation {
             }
         }
         Ok((rec, reason))
+    }
+
+    /// The number of steps from now to `t_end`.
+    pub fn steps_to(&self, t_end: f64) -> usize {
+        ((t_end - self.t) / self.cfg.dt - 1e-9).ceil().max(0.0) as usize
+    }
+
+    /// One step's first part: locks, measurement, residuals and estimates, control law and
+    /// faults, momentum, decision, record (or peaks), linear observer update. What the rest of
+    /// the step needs is returned.
+    fn step_begin(&mut self, rec: &mut Record) -> Result<StepState, SimError> {
+        let n = self.n();
+        let h = self.cfg.dt;
+        let every = self.cfg.record_every;
+        let mut v_cmd = [0.0; MAX_JOINTS];
+        let mut v_app = [0.0; MAX_JOINTS];
+        let mut tau_cmd = [0.0; MAX_JOINTS];
+        let mut tau = [0.0; MAX_JOINTS];
+        let mut r_l = [0.0; MAX_JOINTS];
+        let mut locked = [false; MAX_JOINTS];
+        let t = self.t;
+        // 1. locks active now (faults and brakes)
+        locked[..n].copy_from_slice(&self.brakes);
+        faults::jammed(&self.cfg.faults, t, &mut locked[..n]);
+        if locked[..n] != self.locked_prev[..] {
+            let now = locked;
+            self.apply_locks(&now[..n])?;
+        }
+        // 2. measurement
+        for i in 0..n {
+            let mut yi = self.x[i];
+            let s = self.cfg.sensors.noise_std[i];
+            if s > 0.0 {
+                let w: f64 = StandardNormal.sample(&mut self.rng);
+                yi += s * w;
+            }
+            let res = self.cfg.sensors.resolution[i];
+            if res > 0.0 {
+                yi = res * (yi / res).round();
+            }
+            self.y[i] = yi;
+        }
+        faults::apply_to_measurement(&self.cfg.faults, t, &mut self.y, &mut self.stuck);
+        // 3. residuals and estimates
+        let obs = &self.cfg.observer;
+        obs.outputs(&self.z, &mut self.y_hat, &mut self.qd_hat);
+        for i in 0..n {
+            r_l[i] = self.y[i] - self.y_hat[i];
+        }
+        if let Some(nlo) = &self.nlo {
+            nlo.innovation(&self.y, &mut self.innov);
+        }
+        // 4. control law, clipping, actuator faults
+        let c = &self.cfg.controller;
+        for i in 0..n {
+            let mut v = c.v_e[i];
+            for j in 0..n {
+                let pos = if c.position_from_estimate[j] {
+                    self.y_hat[j]
+                } else {
+                    self.y[j]
+                };
+                v -= c.kp[(i, j)] * (pos - c.q_ref[j]) + c.kv[(i, j)] * self.qd_hat[j];
+            }
+            let lim = self.plant.model.joints[i].voltage_limit;
+            v_cmd[i] = if self.brakes[i] {
+                0.0
+            } else {
+                v.clamp(-lim, lim)
+            };
+        }
+        v_app[..n].copy_from_slice(&v_cmd[..n]);
+        faults::apply_to_voltage(&self.cfg.faults, t, &mut v_app[..n]);
+        self.plant.motor_torque(&v_app[..n], &mut tau[..n]);
+        faults::apply_to_torque(&self.cfg.faults, t, &mut tau[..n]);
+        let res_model = &self.cfg.residuals.model;
+        for i in 0..n {
+            tau_cmd[i] = res_model.joints[i].torque_per_volt() * v_cmd[i];
+        }
+        // 5. generalized momentum at (y, q̂̇), excluded sensors replaced by estimates
+        self.y_res.copy_from_slice(&self.y);
+        for i in 0..n {
+            if self.excluded[i] {
+                self.y_res[i] = self.y_hat[i];
+            }
+        }
+        if let Some(m) = &mut self.momentum {
+            let qd_src: &[f64] = match self.cfg.residuals.velocity_source {
+                VelocitySource::LinearObserver => self.qd_hat.as_slice(),
+                VelocitySource::NonlinearObserver => &self.nlo.as_ref().expect("validated").x[n..],
+            };
+            m.update(
+                res_model,
+                &mut self.res_data,
+                &self.y_res,
+                qd_src,
+                &tau_cmd[..n],
+                h,
+            );
+        }
+        // bank residuals: observer j's output error on its slowly corrected joint j
+        let bank_period = self.bank_period();
+        let bank_due = !self.bank.is_empty() && self.step % bank_period as u64 == 0;
+        if bank_due {
+            for (kb, ob) in self.bank.iter().enumerate() {
+                self.r_bank[kb] = if self.excluded[kb] {
+                    0.0
+                } else {
+                    self.y[kb] - ob.x[kb]
+                };
+            }
+        }
+        // 6. decision
+        let fams: [Option<&[f64]>; FAMILIES] = [
+            Some(&r_l[..n]),
+            self.momentum.as_ref().map(|m| m.r.as_slice()),
+            self.nlo.as_ref().map(|_| self.innov.as_slice()),
+            if self.bank.is_empty() {
+                None
+            } else {
+                Some(self.r_bank.as_slice())
+            },
+        ];
+        let (y, x_res) = (&self.y_res, &mut self.res_data);
+        let mut mass = || {
+            crba(res_model, x_res, y);
+            let mut m = x_res.mass_matrix();
+            for i in 0..n {
+                m[(i, i)] += res_model.joints[i].armature();
+            }
+            Some(m)
+        };
+        let (det, iso) = self.decision.update(t, fams, &mut mass);
+        // record
+        if let Some(p) = &mut self.peaks {
+            p.update(t, &fams);
+        } else if self.step % every as u64 == 0 {
+            rec.t.push(t);
+            rec.q.extend_from_slice(&self.x[..n]);
+            rec.qd.extend_from_slice(&self.x[n..]);
+            rec.y.extend_from_slice(&self.y);
+            rec.q_hat.extend_from_slice(self.y_hat.as_slice());
+            rec.qd_hat.extend_from_slice(self.qd_hat.as_slice());
+            rec.v_cmd.extend_from_slice(&v_cmd[..n]);
+            rec.v_applied.extend_from_slice(&v_app[..n]);
+            rec.r_luenberger.extend_from_slice(&r_l[..n]);
+            if let Some(m) = &self.momentum {
+                rec.r_momentum.extend_from_slice(&m.r);
+            }
+            if let Some(nlo) = &self.nlo {
+                rec.r_innovation.extend_from_slice(&self.innov);
+                rec.qd_nonlinear.extend_from_slice(&nlo.x[n..]);
+            }
+            if !self.bank.is_empty() {
+                rec.r_bank.extend_from_slice(&self.r_bank);
+            }
+            rec.locked
+                .extend(locked[..n].iter().map(|&b| if b { 1.0 } else { 0.0 }));
+        }
+        // 7. observer updates with the clipped command and y held over the step
+        obs.update(
+            &mut self.z,
+            &v_cmd[..n],
+            &self.y,
+            &mut self.dv,
+            &mut self.dy,
+            &mut self.tmp,
+        );
+        Ok(StepState {
+            t,
+            tau_cmd,
+            tau,
+            locked,
+            bank_due,
+            det,
+            iso,
+        })
+    }
+
+    /// The nonlinear observer and (when due) the bank, each one dynamics evaluation.
+    fn step_observers(&mut self, st: &StepState) -> Result<(), SimError> {
+        let n = self.n();
+        let h = self.cfg.dt;
+        let (t, tau_cmd) = (st.t, &st.tau_cmd);
+        let res_model = &self.cfg.residuals.model;
+        if let Some(nlo) = &mut self.nlo {
+            nlo.update(
+                res_model,
+                &mut self.res_data,
+                &tau_cmd[..n],
+                &self.y_res,
+                &self.brakes,
+                h,
+            )
+            .map_err(|_| SimError::Singular(t))?;
+        }
+        if st.bank_due {
+            let hb = h * self.bank_period() as f64;
+            for ob in self.bank.iter_mut() {
+                ob.update(
+                    res_model,
+                    &mut self.res_data,
+                    &tau_cmd[..n],
+                    &self.y_res,
+                    &self.brakes,
+                    hb,
+                )
+                .map_err(|_| SimError::Singular(t))?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The plant's RK4 step.
+    fn step_plant(&mut self, st: &StepState) -> Result<(), SimError> {
+        let n = self.n();
+        let (t, tau, locked) = (st.t, &st.tau, &st.locked);
+        // 8. plant
+        self.plant
+            .step(&mut self.x, &tau[..n], Some(&locked[..n]), self.cfg.dt)
+            .map_err(|_| SimError::Singular(t))?;
+        Ok(())
+    }
+
+    /// The step's end: locked joints at rest, the state checked, the clock advanced.
+    fn step_end(&mut self, st: &StepState) -> Result<(), SimError> {
+        let n = self.n();
+        let (t, locked) = (st.t, &st.locked);
+        let h = self.cfg.dt;
+        for i in 0..n {
+            if locked[i] {
+                self.x[n + i] = 0.0;
+            }
+        }
+        if self.x.iter().any(|v| !v.is_finite()) {
+            return Err(SimError::NonFinite(t));
+        }
+        self.step += 1;
+        self.t = self.step as f64 * h;
+        Ok(())
+    }
+
+    /// Steps between two bank updates.
+    fn bank_period(&self) -> usize {
+        self.cfg.residuals.bank.map_or(1, |b| b.2)
     }
 }
