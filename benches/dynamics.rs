@@ -3,8 +3,10 @@
 //! once, so only the algorithm is timed.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use faultarm::dynamics::{forward_dynamics, Data};
+use faultarm::dynamics::{forward_dynamics, Data, KernelModel};
+use faultarm::lanes::{F64x4, LANES};
 use faultarm::model::{Model, PAPER5_TOML};
+use faultarm::plant::step_lanes;
 use faultarm::plant::Plant;
 use std::hint::black_box;
 
@@ -33,6 +35,29 @@ fn bench(c: &mut Criterion) {
             )
             .unwrap();
             black_box(qdd[0])
+        })
+    });
+    let km = KernelModel::<F64x4>::from_lanes([model.kernel(); LANES], F64x4);
+    let mut data4 = Data::<F64x4>::with_joints(5);
+    c.bench_function("rk4_step_paper5_four_lanes", |b| {
+        let lanes = |v: &[f64]| -> [F64x4; 5] {
+            std::array::from_fn(|i| F64x4(std::array::from_fn(|l| v[i] + 0.01 * l as f64)))
+        };
+        let tau = lanes(&torque);
+        let locked = [[false; LANES]; 5];
+        b.iter(|| {
+            let (mut q, mut qd) = (lanes(&x[..5]), lanes(&x[5..]));
+            step_lanes(
+                &km,
+                &mut data4,
+                black_box(&mut q),
+                black_box(&mut qd),
+                &tau,
+                &locked,
+                1e-4,
+            )
+            .unwrap();
+            black_box(q[0])
         })
     });
     let mut plant = Plant::new(model.clone());

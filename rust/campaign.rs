@@ -2,6 +2,8 @@
 //! peak of every residual channel before and after a reference time (the fault onset).
 
 use crate::decision::{Detection, Isolation, FAMILIES};
+use crate::lanes::LANES;
+use crate::lockstep::{compatible, run_lanes};
 use crate::model::Model;
 use crate::sim::{Peaks, SimConfig, SimError, Simulation};
 use rayon::prelude::*;
@@ -32,15 +34,21 @@ pub struct Summary {
     pub peak_after: [Vec<f64>; FAMILIES],
     /// Simulated time (s).
     pub t_end: f64,
+    /// The run stepped in lockstep with three others (`lockstep::run_lanes`).
+    pub lockstep: bool,
 }
 
-/// Run one job to its end (the decision keeps recording after a detection).
-pub fn run_job(job: &Job) -> Result<Summary, SimError> {
-    let n = job.model.n();
+/// A job's simulation, keeping peaks instead of time series.
+fn start(job: &Job) -> Result<Simulation, SimError> {
     let mut sim = Simulation::new(job.model.clone(), job.cfg.clone(), &job.x0, &job.z0)?;
     sim.peaks = Some(Peaks::new(job.watch_from, job.split));
-    sim.run(job.t_end, false, false)?;
-    let Peaks { before, after, .. } = sim.peaks.take().expect("set above");
+    Ok(sim)
+}
+
+/// The summary of a job's simulation run to its end.
+fn summary(mut sim: Simulation, lockstep: bool) -> Summary {
+    let n = sim.n();
+    let Peaks { before, after, .. } = sim.peaks.take().expect("set by start");
     // a family that is on has n channels on both sides, even a side with no step in it
     let fill = |mut p: [Vec<f64>; FAMILIES], other: &[Vec<f64>; FAMILIES]| {
         for (a, b) in p.iter_mut().zip(other) {
@@ -51,7 +59,7 @@ pub fn run_job(job: &Job) -> Result<Summary, SimError> {
         p
     };
     let (peak_before, peak_after) = (fill(before.clone(), &after), fill(after, &before));
-    Ok(Summary {
+    Summary {
         detection: sim.decision.detection,
         isolation: sim.decision.isolation,
         confirmed: sim.decision.confirmed,
@@ -59,14 +67,47 @@ pub fn run_job(job: &Job) -> Result<Summary, SimError> {
         peak_before,
         peak_after,
         t_end: sim.t,
-    })
+        lockstep,
+    }
 }
 
-/// Run every job, in parallel on `threads` worker threads (0: rayon's default).
+/// Run one job to its end (the decision keeps recording after a detection).
+pub fn run_job(job: &Job) -> Result<Summary, SimError> {
+    let mut sim = start(job)?;
+    sim.run(job.t_end, false, false)?;
+    Ok(summary(sim, false))
+}
+
+/// Run four jobs in lockstep (`lockstep::run_lanes`), or one by one when they cannot be:
+/// the summaries are the same either way.
+fn run_group(jobs: &[Job]) -> Vec<Result<Summary, SimError>> {
+    let same_end = jobs
+        .iter()
+        .all(|j| j.t_end.to_bits() == jobs[0].t_end.to_bits());
+    let sims: Vec<Simulation> = match (jobs.len() == LANES && same_end)
+        .then(|| jobs.iter().map(start).collect::<Result<Vec<_>, _>>())
+    {
+        Some(Ok(sims)) => sims,
+        _ => return jobs.iter().map(run_job).collect(),
+    };
+    let mut sims: [Simulation; LANES] = sims.try_into().ok().expect("LANES jobs");
+    let (results, lockstep) = {
+        let [a, b, c, d] = &mut sims;
+        let lockstep = compatible(&[&mut *a, &mut *b, &mut *c, &mut *d], jobs[0].t_end);
+        (run_lanes([a, b, c, d], jobs[0].t_end), lockstep)
+    };
+    sims.into_iter()
+        .zip(results)
+        .map(|(sim, r)| r.map(|_| summary(sim, lockstep)))
+        .collect()
+}
+
+/// Run every job, in parallel on `threads` worker threads (0: rayon's default), four at a
+/// time in lockstep.
 pub fn run_batch(jobs: &[Job], threads: usize) -> Vec<Result<Summary, SimError>> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .expect("thread pool");
-    pool.install(|| jobs.par_iter().map(run_job).collect())
+    pool.install(|| jobs.par_chunks(LANES).flat_map_iter(run_group).collect())
 }

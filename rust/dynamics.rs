@@ -150,6 +150,12 @@ impl<T: Real> KernelModel<T> {
     }
 }
 
+/// m v, written out (inlined into the kernels, in nalgebra's order of operations).
+#[inline(always)]
+fn mat_vec<T: Real>(m: &Matrix3<T>, v: &Vector3<T>) -> Vector3<T> {
+    Vector3::from_fn(|r, _| m[(r, 0)] * v[0] + m[(r, 1)] * v[1] + m[(r, 2)] * v[2])
+}
+
 /// z × v for the joint axis z = (0, 0, 1).
 #[inline(always)]
 fn z_cross<T: Real>(v: &Vector3<T>) -> Vector3<T> {
@@ -363,7 +369,7 @@ fn rnea_at_rotations<T: Real, const N: usize>(
         let c = j.com;
         let ac = a + dw.cross(&c) + w.cross(&w.cross(&c));
         data.force[i] = ac * j.mass;
-        data.moment[i] = j.inertia * dw + w.cross(&(j.inertia * w));
+        data.moment[i] = mat_vec(&j.inertia, &dw) + w.cross(&mat_vec(&j.inertia, &w));
         w_prev = w;
         dw_prev = dw;
         a_prev = a;
@@ -416,9 +422,12 @@ fn crba_at_rotations<T: Real, const N: usize>(js: &[KernelJoint<T>; N], data: &m
         let rh = r.mul(&data.cfirst[i]);
         // parallel-axis shift by p of a body with first moment rh:
         // −m[p]×[p]× − [p]×[rh]× − [rh]×[p]× = m(pᵀp 1 − p pᵀ) + 2(p·rh) 1 − p rhᵀ − rh pᵀ
-        let shift = Matrix3::from_diagonal_element(m * p.dot(&p) + T::splat(2.0) * p.dot(&rh))
-            - (p * m + rh) * p.transpose()
-            - p * rh.transpose();
+        let s0 = m * p.dot(&p) + T::splat(2.0) * p.dot(&rh);
+        let u = p * m + rh;
+        let shift = Matrix3::from_fn(|r, c| {
+            let diag = if r == c { s0 } else { T::zero() };
+            diag - u[r] * p[c] - p[r] * rh[c]
+        });
         let inertia = r.congruence(&data.cinertia[i]) + shift;
         data.cmass[i - 1] += m;
         data.cfirst[i - 1] += rh + p * m;
@@ -686,7 +695,7 @@ fn momentum_terms_n<const N: usize>(
         let j = &js[i];
         let (w, v) = (data.omega[i], data.acc[i]);
         let lin = j.mass * (v + w.cross(&j.com));
-        let mut ang = j.inertia * w + j.com.cross(&lin);
+        let mut ang = mat_vec(&j.inertia, &w) + j.com.cross(&lin);
         let mut lin_sub = lin;
         let mut mass = j.mass;
         let mut first = j.first_moment;

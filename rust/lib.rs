@@ -14,6 +14,7 @@ pub mod faults;
 pub mod integrate;
 pub mod kinematics;
 pub mod lanes;
+pub mod lockstep;
 pub mod model;
 pub mod momentum;
 pub mod observer;

@@ -132,8 +132,19 @@ impl NonlinearObserver {
         h: f64,
     ) -> Result<(), SingularMassMatrix> {
         let n = model.n();
+        let (q, qd) = self.x.split_at(n);
+        let mut qdd = [0.0; MAX_JOINTS];
+        forward_dynamics(model, data, q, qd, torque, Some(locked), &mut qdd)?;
+        self.integrate(&qdd[..n], y, locked, h);
+        Ok(())
+    }
+
+    /// The update's integration, given the model's q̈ at the current estimate: semi-implicit
+    /// Euler of x̂̇ = f(x̂, τ) + L (y − q̂) (for a caller that evaluated q̈ itself).
+    pub fn integrate(&mut self, qdd_model: &[f64], y: &[f64], locked: &[bool], h: f64) {
+        let n = qdd_model.len();
+        self.qdd[..n].copy_from_slice(qdd_model);
         let (q, qd) = self.x.split_at_mut(n);
-        forward_dynamics(model, data, q, qd, torque, Some(locked), &mut self.qdd)?;
         for i in 0..n {
             if locked[i] {
                 qd[i] = 0.0;
@@ -143,6 +154,5 @@ impl NonlinearObserver {
             qd[i] += h * (self.qdd[i] + self.l2[i] * e);
             q[i] += h * (qd[i] + self.l1[i] * e);
         }
-        Ok(())
     }
 }

@@ -2,10 +2,12 @@
 //! with the input held over each step.
 
 use crate::dynamics::{
-    forward_dynamics, forward_dynamics_mv, forward_dynamics_near_mv, Data, SingularMassMatrix,
+    forward_dynamics, forward_dynamics_lanes, forward_dynamics_mv, forward_dynamics_near_mv, Data,
+    KernelModel, SingularMassMatrix,
 };
 use crate::integrate::rk4_second_order;
 use crate::kernel::{head, head_mut};
+use crate::lanes::{F64x4, LANES};
 use crate::model::{Model, MAX_JOINTS};
 
 /// Plant workspace: model, dynamics scratch and RK4 buffers.
@@ -103,6 +105,35 @@ impl Plant {
         }
         Ok(out)
     }
+}
+
+/// One RK4 step of four plants at once, lane l with the constants of `km`'s lane l (see
+/// `KernelModel::from_lanes`), its state, torque and locks; each lane computes bit for bit what
+/// `Plant::step` computes for it. On an error (a lane's mass matrix not positive definite)
+/// nothing is changed.
+#[allow(clippy::too_many_arguments)]
+pub fn step_lanes<const N: usize>(
+    km: &KernelModel<F64x4>,
+    data: &mut Data<F64x4>,
+    q: &mut [F64x4; N],
+    qd: &mut [F64x4; N],
+    torque: &[F64x4; N],
+    locked: &[[bool; LANES]; N],
+    h: f64,
+) -> Result<(), SingularMassMatrix> {
+    let q0 = *q;
+    let mut base = None;
+    let (mut q1, mut qd1) = (*q, *qd);
+    rk4_second_order(&mut q1, &mut qd1, h, |qs, vs, qdd| {
+        let near = base.as_ref().map(|b| (b, &q0));
+        forward_dynamics_lanes(km, data, near, qs, vs, torque, Some(locked), qdd)?;
+        if base.is_none() {
+            base = Some(data.sin_cos::<N>());
+        }
+        Ok(())
+    })?;
+    (*q, *qd) = (q1, qd1);
+    Ok(())
 }
 
 #[inline(always)]

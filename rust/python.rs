@@ -788,7 +788,8 @@ use crate::campaign::{run_batch as core_run_batch, Job};
 /// Run many closed loops in parallel in Rust (rayon, GIL released). `configs`, `x0s`, `z0s`,
 /// `splits` (peak split times, s) are lists of equal length. Returns one dict per run with
 /// `detection`, `isolation` (tuples or None; joints 0-based), `crossings`, `peak_before` and
-/// `peak_after` (dict family -> array (n,) or None) and `t_end`.
+/// `peak_after` (dict family -> array (n,) or None), `t_end` and `lockstep` (whether the run
+/// stepped with three others, its dynamics in SIMD lanes).
 #[pyfunction]
 #[pyo3(signature = (robot, configs, x0s, z0s, t_end, splits, watch_from, threads=0, residual_robot=None))]
 #[allow(clippy::too_many_arguments)]
@@ -845,6 +846,7 @@ fn run_batch<'py>(
         )?;
         d.set_item("crossings", s.crossings)?;
         d.set_item("t_end", s.t_end)?;
+        d.set_item("lockstep", s.lockstep)?;
         for (key, peaks) in [
             ("peak_before", &s.peak_before),
             ("peak_after", &s.peak_after),

@@ -111,16 +111,16 @@ pub struct Record {
 }
 
 /// What the first part of a step leaves for the rest of it.
-struct StepState {
-    t: f64,
+pub(crate) struct StepState {
+    pub t: f64,
     /// Joint torque the residual generators assume (from the commanded voltage).
-    tau_cmd: [f64; MAX_JOINTS],
+    pub tau_cmd: [f64; MAX_JOINTS],
     /// Joint torque applied to the plant (faults included).
-    tau: [f64; MAX_JOINTS],
-    locked: [bool; MAX_JOINTS],
-    bank_due: bool,
-    det: bool,
-    iso: bool,
+    pub tau: [f64; MAX_JOINTS],
+    pub locked: [bool; MAX_JOINTS],
+    pub bank_due: bool,
+    pub det: bool,
+    pub iso: bool,
 }
 
 /// Running maxima of |r| per residual family and channel, over [watch_from, split) and from
@@ -226,7 +226,7 @@ pub fn plastic_stop(
 #[derive(Clone, Debug)]
 pub struct Simulation {
     pub cfg: SimConfig,
-    plant: Plant,
+    pub(crate) plant: Plant,
     res_data: Data,
     pub t: f64,
     pub step: u64,
@@ -242,7 +242,8 @@ pub struct Simulation {
     /// Sensors declared faulty: the residual generators take the linear observer's estimate
     /// of these joints instead of the measurement.
     pub excluded: Vec<bool>,
-    y_res: Vec<f64>,
+    /// The measurements the residual generators use (excluded sensors replaced).
+    pub(crate) y_res: Vec<f64>,
     locked_prev: Vec<bool>,
     stuck: Vec<Option<f64>>,
     rng: ChaCha8Rng,
@@ -611,7 +612,7 @@ impl Simulation {
     /// One step's first part: locks, measurement, residuals and estimates, control law and
     /// faults, momentum, decision, record (or peaks), linear observer update. What the rest of
     /// the step needs is returned.
-    fn step_begin(&mut self, rec: &mut Record) -> Result<StepState, SimError> {
+    pub(crate) fn step_begin(&mut self, rec: &mut Record) -> Result<StepState, SimError> {
         let n = self.n();
         let h = self.cfg.dt;
         let every = self.cfg.record_every;
@@ -782,40 +783,55 @@ impl Simulation {
 
     /// The nonlinear observer and (when due) the bank, each one dynamics evaluation.
     fn step_observers(&mut self, st: &StepState) -> Result<(), SimError> {
+        self.step_nlo(st)?;
+        self.step_bank_from(st, 0)
+    }
+
+    /// The nonlinear observer's update.
+    pub(crate) fn step_nlo(&mut self, st: &StepState) -> Result<(), SimError> {
         let n = self.n();
-        let h = self.cfg.dt;
-        let (t, tau_cmd) = (st.t, &st.tau_cmd);
-        let res_model = &self.cfg.residuals.model;
         if let Some(nlo) = &mut self.nlo {
             nlo.update(
-                res_model,
+                &self.cfg.residuals.model,
                 &mut self.res_data,
-                &tau_cmd[..n],
+                &st.tau_cmd[..n],
                 &self.y_res,
                 &self.brakes,
-                h,
+                self.cfg.dt,
             )
-            .map_err(|_| SimError::Singular(t))?;
-        }
-        if st.bank_due {
-            let hb = h * self.bank_period() as f64;
-            for ob in self.bank.iter_mut() {
-                ob.update(
-                    res_model,
-                    &mut self.res_data,
-                    &tau_cmd[..n],
-                    &self.y_res,
-                    &self.brakes,
-                    hb,
-                )
-                .map_err(|_| SimError::Singular(t))?;
-            }
+            .map_err(|_| SimError::Singular(st.t))?;
         }
         Ok(())
     }
 
+    /// The updates of bank observers `first..` when the bank is due.
+    pub(crate) fn step_bank_from(&mut self, st: &StepState, first: usize) -> Result<(), SimError> {
+        if !st.bank_due {
+            return Ok(());
+        }
+        let n = self.n();
+        let hb = self.bank_step();
+        for ob in self.bank.iter_mut().skip(first) {
+            ob.update(
+                &self.cfg.residuals.model,
+                &mut self.res_data,
+                &st.tau_cmd[..n],
+                &self.y_res,
+                &self.brakes,
+                hb,
+            )
+            .map_err(|_| SimError::Singular(st.t))?;
+        }
+        Ok(())
+    }
+
+    /// The bank's integration step (s): it is updated every `bank_period` steps.
+    pub(crate) fn bank_step(&self) -> f64 {
+        self.cfg.dt * self.bank_period() as f64
+    }
+
     /// The plant's RK4 step.
-    fn step_plant(&mut self, st: &StepState) -> Result<(), SimError> {
+    pub(crate) fn step_plant(&mut self, st: &StepState) -> Result<(), SimError> {
         let n = self.n();
         let (t, tau, locked) = (st.t, &st.tau, &st.locked);
         // 8. plant
@@ -826,7 +842,7 @@ impl Simulation {
     }
 
     /// The step's end: locked joints at rest, the state checked, the clock advanced.
-    fn step_end(&mut self, st: &StepState) -> Result<(), SimError> {
+    pub(crate) fn step_end(&mut self, st: &StepState) -> Result<(), SimError> {
         let n = self.n();
         let (t, locked) = (st.t, &st.locked);
         let h = self.cfg.dt;
@@ -844,7 +860,7 @@ impl Simulation {
     }
 
     /// Steps between two bank updates.
-    fn bank_period(&self) -> usize {
+    pub(crate) fn bank_period(&self) -> usize {
         self.cfg.residuals.bank.map_or(1, |b| b.2)
     }
 }

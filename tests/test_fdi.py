@@ -242,6 +242,40 @@ def test_batch_peaks_are_the_maxima_of_the_recorded_residuals(motion):
     assert out["peak_after"]["momentum"][1] > 5 * out["peak_before"]["momentum"][1]
 
 
+def test_lockstep_batches_give_the_single_runs_bit_for_bit(motion):
+    """Batches step their runs four at a time with the dynamics in SIMD lanes; every summary
+    equals the run's own, alone, exactly: events, times, peaks. The eight runs mix faults
+    that lock a joint, clip a voltage, freeze a sensor, and none."""
+    setup, thr = motion
+    T = thr.for_decision()
+    runs = [
+        ([Fault("joint_locked", 2, MOTION_ONSET)], 1),
+        ([Fault("amplifier_saturation", 3, MOTION_ONSET, 5.0)], 2),
+        ([Fault("sensor_stuck", 4, MOTION_ONSET)], 3),
+        ([], 4),
+        ([Fault("actuator_torque", 5, MOTION_ONSET, 2.0)], 5),
+        ([Fault("sensor_offset", 1, MOTION_ONSET, 0.05)], 6),
+        ([Fault("actuator_effectiveness", 2, MOTION_ONSET, 0.5)], 7),
+        ([], 8),
+    ]
+    t_end = MOTION_ONSET + 0.1
+    together = setup.run_batch(runs, t_end, thresholds=T, watch_from=0.1)
+    alone = [setup.run_batch([r], t_end, thresholds=T, watch_from=0.1)[0] for r in runs]
+    assert len(together) == len(alone) == 8
+    assert all(o["lockstep"] for o in together) and not any(o["lockstep"] for o in alone)
+    for a, b in zip(together, alone):
+        assert a.keys() == b.keys()
+        for key in a.keys() - {"lockstep"}:
+            if key.startswith("peak_"):
+                assert a[key].keys() == b[key].keys()
+                for fam in a[key]:
+                    np.testing.assert_array_equal(a[key][fam], b[key][fam])
+            else:
+                assert a[key] == b[key], key
+    # the faults were seen: the mix exercises the decision, not only quiet runs
+    assert sum(o["detection"] is not None for o in together) >= 5
+
+
 def test_faults_that_need_motion_are_invisible_at_rest(paper):
     setup, thr = paper
     faults = [

@@ -1,0 +1,222 @@
+//! Four closed-loop simulations advanced together, their dynamics evaluated four at a time.
+//!
+//! A campaign's runs share the robot, the step and the residual set; they differ in faults,
+//! seeds and parameter errors. `run_lanes` steps four of them in lockstep: the per-step logic
+//! (sensors, control law, faults, residuals, decision) runs for each simulation as in
+//! `Simulation::run`, and the dynamics evaluations of the nonlinear observer, the bank and the
+//! plant's RK4 run in the lanes of `F64x4`. Lane l performs the IEEE operations the scalar
+//! kernel performs for simulation l, so every simulation ends bit for bit where
+//! `Simulation::run` would have taken it (tested). Whatever cannot be stepped in lanes (an
+//! error in one simulation, simulations that differ in step or residual set) continues on
+//! its own, from exactly where it is.
+
+use crate::dynamics::{forward_dynamics_lanes, Data, KernelModel};
+use crate::kernel::head_mut;
+use crate::lanes::{F64x4, LANES};
+use crate::plant;
+use crate::sim::{Record, SimError, Simulation, StepState};
+
+/// Whether `sims` can step together to `t_end`: the same joint count, step, clock and number
+/// of steps left, the same residual generators (nonlinear observer, bank and its period), and
+/// each keeping peaks rather than time series.
+pub fn compatible(sims: &[&mut Simulation], t_end: f64) -> bool {
+    let a = &sims[0];
+    sims.iter().all(|s| {
+        s.n() == a.n()
+            && s.cfg.dt.to_bits() == a.cfg.dt.to_bits()
+            && s.step == a.step
+            && s.t.to_bits() == a.t.to_bits()
+            && s.steps_to(t_end) == a.steps_to(t_end)
+            && s.nlo.is_some() == a.nlo.is_some()
+            && s.bank.len() == a.bank.len()
+            && s.bank_period() == a.bank_period()
+            && s.peaks.is_some()
+    })
+}
+
+/// Run four simulations that keep peaks (`Simulation::peaks`) to `t_end`, without stopping on
+/// events. Each result is what `sim.run(t_end, false, false)` returns for it (the time
+/// series, which these simulations do not keep, aside).
+pub fn run_lanes(mut sims: [&mut Simulation; LANES], t_end: f64) -> [Result<(), SimError>; LANES] {
+    if !compatible(&sims, t_end) {
+        return sims.map(|s| s.run(t_end, false, false).map(|_| ()));
+    }
+    with_n!(sims[0].n(), N => run_lanes_n::<N>(&mut sims, t_end))
+}
+
+/// Where a step is when the lanes stop: what is left of it for each simulation alone.
+#[derive(Clone, Copy, PartialEq, PartialOrd)]
+enum Stage {
+    Nlo,
+    Bank(usize),
+    Plant,
+    /// The step is over.
+    Done,
+}
+
+fn run_lanes_n<const N: usize>(
+    sims: &mut [&mut Simulation; LANES],
+    t_end: f64,
+) -> [Result<(), SimError>; LANES] {
+    let plant_km = KernelModel::from_lanes(sims.each_ref().map(|s| s.plant.model.kernel()), F64x4);
+    let res_km = KernelModel::from_lanes(
+        sims.each_ref().map(|s| s.cfg.residuals.model.kernel()),
+        F64x4,
+    );
+    let mut data = Data::<F64x4>::with_joints(N);
+    let mut recs: [Record; LANES] = Default::default();
+    let mut results: [Option<Result<(), SimError>>; LANES] = Default::default();
+    let steps = sims[0].steps_to(t_end);
+    for _ in 0..steps {
+        let mut states: [Option<StepState>; LANES] = Default::default();
+        for l in 0..LANES {
+            match sims[l].step_begin(&mut recs[l]) {
+                Ok(st) => states[l] = Some(st),
+                Err(e) => results[l] = Some(Err(e)),
+            }
+        }
+        let stage = if results.iter().any(Option::is_some) {
+            Some(Stage::Nlo)
+        } else {
+            let st = states
+                .each_ref()
+                .map(|s| s.as_ref().expect("every lane began"));
+            lanes_step::<N>(sims, &st, &plant_km, &res_km, &mut data).err()
+        };
+        let stage = match stage {
+            Some(stage) => stage,
+            None => {
+                for l in 0..LANES {
+                    let st = states[l].as_ref().expect("every lane began");
+                    if let Err(e) = sims[l].step_end(st) {
+                        results[l] = Some(Err(e));
+                    }
+                }
+                if results.iter().all(Option::is_none) {
+                    continue;
+                }
+                Stage::Done
+            }
+        };
+        // finish this step and the run of every simulation still going, each alone
+        for l in 0..LANES {
+            if results[l].is_none() {
+                let st = states[l].as_ref().expect("a lane without error began");
+                results[l] = Some(finish_alone(sims[l], st, stage, t_end));
+            }
+        }
+        return results.map(|r| r.expect("every lane finished"));
+    }
+    results.map(|r| r.unwrap_or(Ok(())))
+}
+
+/// The rest of the step from `stage`, then the run to `t_end`, for one simulation.
+fn finish_alone(
+    sim: &mut Simulation,
+    st: &StepState,
+    stage: Stage,
+    t_end: f64,
+) -> Result<(), SimError> {
+    match stage {
+        Stage::Nlo => {
+            sim.step_nlo(st)?;
+            sim.step_bank_from(st, 0)?;
+            sim.step_plant(st)?;
+        }
+        Stage::Bank(k) => {
+            sim.step_bank_from(st, k)?;
+            sim.step_plant(st)?;
+        }
+        Stage::Plant => sim.step_plant(st)?,
+        Stage::Done => return sim.run(t_end, false, false).map(|_| ()),
+    }
+    sim.step_end(st)?;
+    sim.run(t_end, false, false).map(|_| ())
+}
+
+/// The dynamics of one step for the four simulations in lanes. On a failed lane evaluation, returns the stage the simulations are at (nothing of that
+/// stage is applied).
+fn lanes_step<const N: usize>(
+    sims: &mut [&mut Simulation; LANES],
+    st: &[&StepState; LANES],
+    plant_km: &KernelModel<F64x4>,
+    res_km: &KernelModel<F64x4>,
+    data: &mut Data<F64x4>,
+) -> Result<(), Stage> {
+    let lane = |f: &dyn Fn(usize, usize) -> f64| -> [F64x4; N] {
+        std::array::from_fn(|i| F64x4(std::array::from_fn(|l| f(l, i))))
+    };
+    let tau_cmd = lane(&|l, i| st[l].tau_cmd[i]);
+    let brakes: [[bool; LANES]; N] =
+        std::array::from_fn(|i| std::array::from_fn(|l| sims[l].brakes[i]));
+    let mut qdd = [F64x4::default(); N];
+    // nonlinear observer: q̈ at each estimate, then each one's integration
+    if sims[0].nlo.is_some() {
+        let x = |l: usize| &sims[l].nlo.as_ref().expect("compatible").x;
+        let (q, qd) = (lane(&|l, i| x(l)[i]), lane(&|l, i| x(l)[N + i]));
+        forward_dynamics_lanes(
+            res_km,
+            data,
+            None,
+            &q,
+            &qd,
+            &tau_cmd,
+            Some(&brakes),
+            &mut qdd,
+        )
+        .map_err(|_| Stage::Nlo)?;
+        for l in 0..LANES {
+            let qdd_l: [f64; N] = std::array::from_fn(|i| qdd[i].0[l]);
+            let s = &mut *sims[l];
+            let dt = s.cfg.dt;
+            let nlo = s.nlo.as_mut().expect("compatible");
+            nlo.integrate(&qdd_l, &s.y_res, &s.brakes, dt);
+        }
+    }
+    // the bank, observer by observer
+    if st[0].bank_due {
+        for k in 0..sims[0].bank.len() {
+            let x = |l: usize| &sims[l].bank[k].x;
+            let (q, qd) = (lane(&|l, i| x(l)[i]), lane(&|l, i| x(l)[N + i]));
+            forward_dynamics_lanes(
+                res_km,
+                data,
+                None,
+                &q,
+                &qd,
+                &tau_cmd,
+                Some(&brakes),
+                &mut qdd,
+            )
+            .map_err(|_| Stage::Bank(k))?;
+            for l in 0..LANES {
+                let qdd_l: [f64; N] = std::array::from_fn(|i| qdd[i].0[l]);
+                let s = &mut *sims[l];
+                let hb = s.bank_step();
+                s.bank[k].integrate(&qdd_l, &s.y_res, &s.brakes, hb);
+            }
+        }
+    }
+    // the plant's RK4 step
+    let (mut q, mut qd) = (lane(&|l, i| sims[l].x[i]), lane(&|l, i| sims[l].x[N + i]));
+    let tau = lane(&|l, i| st[l].tau[i]);
+    let locked: [[bool; LANES]; N] =
+        std::array::from_fn(|i| std::array::from_fn(|l| st[l].locked[i]));
+    plant::step_lanes(
+        plant_km,
+        data,
+        &mut q,
+        &mut qd,
+        &tau,
+        &locked,
+        sims[0].cfg.dt,
+    )
+    .map_err(|_| Stage::Plant)?;
+    for l in 0..LANES {
+        let x: &mut [f64; N] = head_mut(&mut sims[l].x);
+        *x = std::array::from_fn(|i| q[i].0[l]);
+        let v: &mut [f64; N] = head_mut(&mut sims[l].x[N..]);
+        *v = std::array::from_fn(|i| qd[i].0[l]);
+    }
+    Ok(())
+}
