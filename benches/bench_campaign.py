@@ -8,7 +8,8 @@ target campaign (1,000 scenarios of 5 s at 0.1 ms steps).
 The scenarios are the example campaign's mix (every fault model on every joint, onsets in
 the motion and at rest, fault-free runs), each run to 5 s through ``faultarm._core.run_batch``
 exactly as :func:`faultarm.campaign.run_campaign` calls it (no time series: the core keeps
-each run's events and residual peaks as it goes). Medians over the repeats, 1 and 2 threads
+each run's events and residual peaks as it goes; runs step four at a time, their dynamics in
+SIMD lanes). Medians over the repeats, 1 and 2 threads
 interleaved; on a shared machine the other processes' load shows in the numbers, so the load
 average is printed with them.
 """

@@ -1,6 +1,7 @@
 //! Criterion benchmarks of the per-step core on `paper5`: one motorised forward-dynamics
-//! evaluation and one RK4 step of the 10-state model. The fixture builds the model and state
-//! once, so only the algorithm is timed.
+//! evaluation, one RK4 step of the 10-state model, and four RK4 steps at once in SIMD lanes
+//! (what campaigns run). The fixture builds the model and state once, so only the algorithm
+//! is timed.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use faultarm::dynamics::{forward_dynamics, Data, KernelModel};
