@@ -263,7 +263,7 @@ def test_lockstep_batches_give_the_single_runs_bit_for_bit(motion):
     alone = [setup.run_batch([r], t_end, thresholds=T, watch_from=0.1)[0] for r in runs]
     assert len(together) == len(alone) == 8
     assert all(o["lockstep"] for o in together) and not any(o["lockstep"] for o in alone)
-    for a, b in zip(together, alone):
+    for a, b in zip(together, alone, strict=True):
         assert a.keys() == b.keys()
         for key in a.keys() - {"lockstep"}:
             if key.startswith("peak_"):
