@@ -90,7 +90,9 @@ fn run_group(jobs: &[Job]) -> Vec<Result<Summary, SimError>> {
         Some(Ok(sims)) => sims,
         _ => return jobs.iter().map(run_job).collect(),
     };
-    let mut sims: [Simulation; LANES] = sims.try_into().ok().expect("LANES jobs");
+    let Ok(mut sims) = <[Simulation; LANES]>::try_from(sims) else {
+        unreachable!("a group of LANES jobs")
+    };
     let (results, lockstep) = {
         let [a, b, c, d] = &mut sims;
         let lockstep = compatible(&[&mut *a, &mut *b, &mut *c, &mut *d], jobs[0].t_end);

@@ -237,13 +237,18 @@ impl<T: Real> Data<T> {
             let j = &joints[i];
             let z = T::zero();
             let (st, ct) = T::map4(j.theta + q[i], z, z, z, |a, _, _, _| a.sin_cos());
-            self.rot[i] = MdhRotation {
-                ct,
-                st,
-                ca: j.cos_alpha,
-                sa: j.sin_alpha,
-            };
+            self.set_rotation(i, j, st, ct);
         }
+    }
+
+    #[inline(always)]
+    fn set_rotation(&mut self, i: usize, j: &KernelJoint<T>, st: T, ct: T) {
+        self.rot[i] = MdhRotation {
+            ct,
+            st,
+            ca: j.cos_alpha,
+            sa: j.sin_alpha,
+        };
     }
 
     /// `update_rotations` for a `q` near a `q0` whose sines and cosines `base` are known:
@@ -274,12 +279,7 @@ impl<T: Real> Data<T> {
                     angle.sin_cos()
                 }
             });
-            self.rot[i] = MdhRotation {
-                ct,
-                st,
-                ca: j.cos_alpha,
-                sa: j.sin_alpha,
-            };
+            self.set_rotation(i, j, st, ct);
         }
     }
 
@@ -320,21 +320,11 @@ pub fn rnea(
 
 multiversion!(fn rnea_mv<const N>(
     model: &Model, data: &mut Data, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N], gravity_scale: f64,
-) -> () => rnea_n);
-
-#[inline(always)]
-fn rnea_n<const N: usize>(
-    model: &Model,
-    data: &mut Data,
-    q: &[f64; N],
-    qd: &[f64; N],
-    qdd: &[f64; N],
-    gravity_scale: f64,
-) {
+) -> () => rnea_n {
     let km = model.kernel();
     data.update_rotations(km.joints::<N>(), q);
     rnea_at_rotations(km, data, qd, Some(qdd), gravity_scale);
-}
+});
 
 /// `rnea` with the rotations of `data` already at q; `qdd` None means q̈ = 0.
 #[inline(always)]
@@ -399,14 +389,11 @@ pub fn crba(model: &Model, data: &mut Data, q: &[f64]) {
     with_n!(model.n(), N => crba_mv::<N>(model, data, head(q)))
 }
 
-multiversion!(fn crba_mv<const N>(model: &Model, data: &mut Data, q: &[f64; N]) -> () => crba_n);
-
-#[inline(always)]
-fn crba_n<const N: usize>(model: &Model, data: &mut Data, q: &[f64; N]) {
+multiversion!(fn crba_mv<const N>(model: &Model, data: &mut Data, q: &[f64; N]) -> () => crba_n {
     let km = model.kernel();
     data.update_rotations(km.joints::<N>(), q);
     crba_at_rotations(km.joints::<N>(), data);
-}
+});
 
 /// `crba` with the rotations of `data` already at q.
 #[inline(always)]
@@ -486,22 +473,11 @@ multiversion!(
     torque: &[f64; N],
     locked: Option<&[bool; N]>,
     qdd: &mut [f64; N],
-) -> Result<(), SingularMassMatrix> => forward_dynamics_n);
-
-#[inline(always)]
-fn forward_dynamics_n<const N: usize>(
-    model: &Model,
-    data: &mut Data,
-    q: &[f64; N],
-    qd: &[f64; N],
-    torque: &[f64; N],
-    locked: Option<&[bool; N]>,
-    qdd: &mut [f64; N],
-) -> Result<(), SingularMassMatrix> {
+) -> Result<(), SingularMassMatrix> => forward_dynamics_n {
     let km = model.kernel();
     data.update_rotations(km.joints::<N>(), q);
     forward_dynamics_at_rotations(km, data, qd, torque, locked, qdd)
-}
+});
 
 multiversion!(
     /// `forward_dynamics` at a `q` near `q0`, whose sines and cosines `base` are known (see
@@ -516,47 +492,19 @@ multiversion!(
     torque: &[f64; N],
     locked: Option<&[bool; N]>,
     qdd: &mut [f64; N],
-) -> Result<(), SingularMassMatrix> => forward_dynamics_near_n);
-
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn forward_dynamics_near_n<const N: usize>(
-    model: &Model,
-    data: &mut Data,
-    base: &[(f64, f64); N],
-    q0: &[f64; N],
-    q: &[f64; N],
-    qd: &[f64; N],
-    torque: &[f64; N],
-    locked: Option<&[bool; N]>,
-    qdd: &mut [f64; N],
-) -> Result<(), SingularMassMatrix> {
+) -> Result<(), SingularMassMatrix> => forward_dynamics_near_n {
     let km = model.kernel();
     data.update_rotations_near(km.joints::<N>(), base, q0, q);
     forward_dynamics_at_rotations(km, data, qd, torque, locked, qdd)
-}
-
-/// Four forward dynamics at once, lane l for the state, torque and locks of lane l, with the
-/// model constants of `km` (see `KernelModel::from_lanes`). With `near` = (sines and cosines,
-/// q0) the rotations come from a nearby q0, as in `forward_dynamics_near_mv`. Lane l computes
-/// bit for bit what `forward_dynamics` computes for it. A lane whose mass matrix is not
-/// positive definite fails the whole call.
-pub(crate) fn forward_dynamics_lanes<const N: usize>(
-    km: &KernelModel<F64x4>,
-    data: &mut Data<F64x4>,
-    near: Option<(&[(F64x4, F64x4); N], &[F64x4; N])>,
-    q: &[F64x4; N],
-    qd: &[F64x4; N],
-    torque: &[F64x4; N],
-    locked: Option<&[[bool; LANES]; N]>,
-    qdd: &mut [F64x4; N],
-) -> Result<(), SingularMassMatrix> {
-    forward_dynamics_lanes_mv(km, data, near, q, qd, torque, locked, qdd)
-}
+});
 
 multiversion!(
-    #[allow(clippy::too_many_arguments)]
-    fn forward_dynamics_lanes_mv<const N>(
+    /// Four forward dynamics at once, lane l for the state, torque and locks of lane l, with the
+    /// model constants of `km` (see `KernelModel::from_lanes`). With `near` = (sines and cosines,
+    /// q0) the rotations come from a nearby q0, as in `forward_dynamics_near_mv`. Lane l computes
+    /// bit for bit what `forward_dynamics` computes for it. A lane whose mass matrix is not
+    /// positive definite fails the whole call.
+    pub(crate) fn forward_dynamics_lanes<const N>(
     km: &KernelModel<F64x4>,
     data: &mut Data<F64x4>,
     near: Option<(&[(F64x4, F64x4); N], &[F64x4; N])>,
@@ -565,26 +513,13 @@ multiversion!(
     torque: &[F64x4; N],
     locked: Option<&[[bool; LANES]; N]>,
     qdd: &mut [F64x4; N],
-) -> Result<(), SingularMassMatrix> => forward_dynamics_lanes_n);
-
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn forward_dynamics_lanes_n<const N: usize>(
-    km: &KernelModel<F64x4>,
-    data: &mut Data<F64x4>,
-    near: Option<(&[(F64x4, F64x4); N], &[F64x4; N])>,
-    q: &[F64x4; N],
-    qd: &[F64x4; N],
-    torque: &[F64x4; N],
-    locked: Option<&[[bool; LANES]; N]>,
-    qdd: &mut [F64x4; N],
-) -> Result<(), SingularMassMatrix> {
+) -> Result<(), SingularMassMatrix> => forward_dynamics_lanes_n {
     match near {
         None => data.update_rotations(km.joints::<N>(), q),
         Some((base, q0)) => data.update_rotations_near(km.joints::<N>(), base, q0, q),
     }
     forward_dynamics_at_rotations(km, data, qd, torque, locked, qdd)
-}
+});
 
 /// `forward_dynamics` with the rotations of `data` already at q.
 #[inline(always)]
@@ -657,18 +592,7 @@ multiversion!(fn momentum_terms_mv<const N>(
     p: &mut [f64; N],
     ctqd: &mut [f64; N],
     g: &mut [f64; N],
-) -> () => momentum_terms_n);
-
-#[inline(always)]
-fn momentum_terms_n<const N: usize>(
-    model: &Model,
-    data: &mut Data,
-    q: &[f64; N],
-    qd: &[f64; N],
-    p: &mut [f64; N],
-    ctqd: &mut [f64; N],
-    g: &mut [f64; N],
-) {
+) -> () => momentum_terms_n {
     let km = model.kernel();
     let js = km.joints::<N>();
     data.update_rotations(js, q);
@@ -715,7 +639,7 @@ fn momentum_terms_n<const N: usize>(
         ctqd[i] = -(z_cross(&w).dot(&ang) + z_cross(&v).dot(&lin_sub));
         g[i] = -first.cross(&data.domega[i])[2];
     }
-}
+});
 
 /// Solve H x = b for the symmetric positive definite top-left n x n block of `h` by an
 /// in-place LDLᵀ factorization (`h` is overwritten, `b` becomes x). A fixed-capacity,

@@ -46,16 +46,23 @@ macro_rules! with_n {
     };
 }
 
-/// `fn $name<const N>(args) -> ret` calling `$kernel::<N>(args)`, through a copy compiled with
-/// FMA and AVX2 when the CPU has them (the kernel and everything it inlines is recompiled).
+/// `fn $name<const N>(args) -> ret` and the kernel `fn $kernel<const N>(args) -> ret { body }`
+/// it calls, through a copy compiled with FMA and AVX2 when the CPU has them (the kernel and
+/// everything it inlines is recompiled). The kernel itself stays callable: it is the plain copy.
 macro_rules! multiversion {
-    ($(#[$m:meta])* $vis:vis fn $name:ident<const $N:ident>($($p:ident: $t:ty),* $(,)?) -> $ret:ty => $kernel:ident) => {
+    ($(#[$m:meta])* $vis:vis fn $name:ident<const $N:ident>($($p:ident: $t:ty),* $(,)?) -> $ret:ty => $kernel:ident $body:block) => {
+        #[inline(always)]
+        #[allow(clippy::too_many_arguments, clippy::unused_unit)]
+        fn $kernel<const $N: usize>($($p: $t),*) -> $ret $body
+
         $(#[$m])*
         #[inline(always)]
+        #[allow(clippy::too_many_arguments, clippy::unused_unit)]
         $vis fn $name<const $N: usize>($($p: $t),*) -> $ret {
             #[cfg(target_arch = "x86_64")]
             {
                 #[target_feature(enable = "avx2,fma")]
+                #[allow(clippy::too_many_arguments, clippy::unused_unit)]
                 unsafe fn fast<const $N: usize>($($p: $t),*) -> $ret {
                     $kernel::<$N>($($p),*)
                 }

@@ -10,9 +10,10 @@
 //! error in one simulation, simulations that differ in step or residual set) continues on
 //! its own, from exactly where it is.
 
-use crate::dynamics::{forward_dynamics_lanes, Data, KernelModel};
+use crate::dynamics::{forward_dynamics_lanes, Data, KernelModel, SingularMassMatrix};
 use crate::kernel::head_mut;
 use crate::lanes::{F64x4, LANES};
+use crate::observer::NonlinearObserver;
 use crate::plant;
 use crate::sim::{Record, SimError, Simulation, StepState};
 
@@ -134,6 +135,29 @@ fn finish_alone(
     sim.run(t_end, false, false).map(|_| ())
 }
 
+/// One update of four nonlinear observers (each with its measurements, brakes and step): the
+/// model's q̈ at their estimates in lanes, then each one's integration. On an error nothing is
+/// changed.
+fn observers_step<const N: usize>(
+    obs: [(&mut NonlinearObserver, &Vec<f64>, &Vec<bool>, f64); LANES],
+    km: &KernelModel<F64x4>,
+    data: &mut Data<F64x4>,
+    torque: &[F64x4; N],
+    locked: &[[bool; LANES]; N],
+) -> Result<(), SingularMassMatrix> {
+    let lane = |f: &dyn Fn(usize, usize) -> f64| -> [F64x4; N] {
+        std::array::from_fn(|i| F64x4(std::array::from_fn(|l| f(l, i))))
+    };
+    let (q, qd) = (lane(&|l, i| obs[l].0.x[i]), lane(&|l, i| obs[l].0.x[N + i]));
+    let mut qdd = [F64x4::default(); N];
+    forward_dynamics_lanes(km, data, None, &q, &qd, torque, Some(locked), &mut qdd)?;
+    for (l, (ob, y, brakes, h)) in obs.into_iter().enumerate() {
+        let qdd_l: [f64; N] = std::array::from_fn(|i| qdd[i].0[l]);
+        ob.integrate(&qdd_l, y, brakes, h);
+    }
+    Ok(())
+}
+
 /// The dynamics of one step for the four simulations in lanes. On a failed lane evaluation, returns the stage the simulations are at (nothing of that
 /// stage is applied).
 fn lanes_step<const N: usize>(
@@ -149,52 +173,23 @@ fn lanes_step<const N: usize>(
     let tau_cmd = lane(&|l, i| st[l].tau_cmd[i]);
     let brakes: [[bool; LANES]; N] =
         std::array::from_fn(|i| std::array::from_fn(|l| sims[l].brakes[i]));
-    let mut qdd = [F64x4::default(); N];
     // nonlinear observer: q̈ at each estimate, then each one's integration
     if sims[0].nlo.is_some() {
-        let x = |l: usize| &sims[l].nlo.as_ref().expect("compatible").x;
-        let (q, qd) = (lane(&|l, i| x(l)[i]), lane(&|l, i| x(l)[N + i]));
-        forward_dynamics_lanes(
-            res_km,
-            data,
-            None,
-            &q,
-            &qd,
-            &tau_cmd,
-            Some(&brakes),
-            &mut qdd,
-        )
-        .map_err(|_| Stage::Nlo)?;
-        for l in 0..LANES {
-            let qdd_l: [f64; N] = std::array::from_fn(|i| qdd[i].0[l]);
-            let s = &mut *sims[l];
-            let dt = s.cfg.dt;
-            let nlo = s.nlo.as_mut().expect("compatible");
-            nlo.integrate(&qdd_l, &s.y_res, &s.brakes, dt);
-        }
+        let obs = sims.each_mut().map(|s| {
+            let (dt, y, brakes) = (s.cfg.dt, &s.y_res, &s.brakes);
+            (s.nlo.as_mut().expect("compatible"), y, brakes, dt)
+        });
+        observers_step::<N>(obs, res_km, data, &tau_cmd, &brakes).map_err(|_| Stage::Nlo)?;
     }
     // the bank, observer by observer
     if st[0].bank_due {
         for k in 0..sims[0].bank.len() {
-            let x = |l: usize| &sims[l].bank[k].x;
-            let (q, qd) = (lane(&|l, i| x(l)[i]), lane(&|l, i| x(l)[N + i]));
-            forward_dynamics_lanes(
-                res_km,
-                data,
-                None,
-                &q,
-                &qd,
-                &tau_cmd,
-                Some(&brakes),
-                &mut qdd,
-            )
-            .map_err(|_| Stage::Bank(k))?;
-            for l in 0..LANES {
-                let qdd_l: [f64; N] = std::array::from_fn(|i| qdd[i].0[l]);
-                let s = &mut *sims[l];
+            let obs = sims.each_mut().map(|s| {
                 let hb = s.bank_step();
-                s.bank[k].integrate(&qdd_l, &s.y_res, &s.brakes, hb);
-            }
+                (&mut s.bank[k], &s.y_res, &s.brakes, hb)
+            });
+            observers_step::<N>(obs, res_km, data, &tau_cmd, &brakes)
+                .map_err(|_| Stage::Bank(k))?;
         }
     }
     // the plant's RK4 step
