@@ -268,17 +268,10 @@ impl<T: Real> Data<T> {
             let j = &joints[i];
             let d = q[i] - q0[i];
             let (s0, c0) = base[i];
-            let (st, ct) = T::map4(s0, c0, d, j.theta + q[i], |s0, c0, d, angle| {
-                if d.abs() <= 1.0 / 64.0 {
-                    let (sd, one_minus_cd) = small_angle_sin_cos(d);
-                    (
-                        s0 + (c0 * sd - s0 * one_minus_cd),
-                        c0 - (s0 * sd + c0 * one_minus_cd),
-                    )
-                } else {
-                    angle.sin_cos()
-                }
-            });
+            let (sd, one_minus_cd) = small_angle_sin_cos(d);
+            let mut st = s0 + (c0 * sd - s0 * one_minus_cd);
+            let mut ct = c0 - (s0 * sd + c0 * one_minus_cd);
+            T::sin_cos_where(d.abs_gt(1.0 / 64.0), j.theta + q[i], &mut st, &mut ct);
             self.set_rotation(i, j, st, ct);
         }
     }
@@ -290,13 +283,25 @@ impl<T: Real> Data<T> {
     }
 }
 
-/// (sin d, 1 − cos d) for |d| ≤ 1/64 by their Taylor series to d⁹ and d¹⁰.
+/// (sin d, 1 − cos d) for |d| ≤ 1/64 by their Taylor series to d⁹ and d¹⁰, in Horner form
+/// with the reciprocals of the factorial ratios as constants (no division).
 #[inline(always)]
-fn small_angle_sin_cos(d: f64) -> (f64, f64) {
+fn small_angle_sin_cos<T: Real>(d: T) -> (T, T) {
+    let (c, one) = (T::splat, T::one());
     let d2 = d * d;
-    let s = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0))));
-    let omc =
-        d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0 * (1.0 - d2 / 90.0))));
+    let s = d
+        * (one
+            - d2 * c(1.0 / 6.0)
+                * (one
+                    - d2 * c(1.0 / 20.0)
+                        * (one - d2 * c(1.0 / 42.0) * (one - d2 * c(1.0 / 72.0)))));
+    let omc = d2
+        * c(0.5)
+        * (one
+            - d2 * c(1.0 / 12.0)
+                * (one
+                    - d2 * c(1.0 / 30.0)
+                        * (one - d2 * c(1.0 / 56.0) * (one - d2 * c(1.0 / 90.0)))));
     (s, omc)
 }
 
@@ -541,7 +546,7 @@ fn forward_dynamics_at_rotations<T: Real, const N: usize>(
     }
     if let Some(locked) = locked {
         let (zero, one) = (T::zero(), T::one());
-        for i in 0..N {
+        for i in (0..N).filter(|&i| T::any(locked[i])) {
             for k in 0..N {
                 if k != i {
                     data.h[(i, k)] = T::select(locked[i], zero, data.h[(i, k)]);

@@ -36,6 +36,12 @@ pub trait Real:
     fn all_positive(self) -> bool;
     /// `a` in the lanes where `mask` is set, `b` elsewhere.
     fn select(mask: Self::Mask, a: Self, b: Self) -> Self;
+    /// Any lane of `mask` set.
+    fn any(mask: Self::Mask) -> bool;
+    /// The lanes where |self| > x.
+    fn abs_gt(self, x: f64) -> Self::Mask;
+    /// In the lanes of `mask`, replace (s, c) by the sine and cosine of `angle`.
+    fn sin_cos_where(mask: Self::Mask, angle: Self, s: &mut Self, c: &mut Self);
     /// Lane-wise map of a scalar function of four arguments to a pair.
     fn map4(
         a: Self,
@@ -48,6 +54,20 @@ pub trait Real:
 
 impl Real for f64 {
     type Mask = bool;
+    #[inline(always)]
+    fn any(mask: bool) -> bool {
+        mask
+    }
+    #[inline(always)]
+    fn abs_gt(self, x: f64) -> bool {
+        self.abs() > x
+    }
+    #[inline(always)]
+    fn sin_cos_where(mask: bool, angle: Self, s: &mut Self, c: &mut Self) {
+        if mask {
+            (*s, *c) = angle.sin_cos();
+        }
+    }
     #[inline(always)]
     fn splat(x: f64) -> Self {
         x
@@ -137,6 +157,22 @@ impl One for F64x4 {
 
 impl Real for F64x4 {
     type Mask = [bool; LANES];
+    #[inline(always)]
+    fn any(mask: [bool; LANES]) -> bool {
+        mask.iter().any(|&m| m)
+    }
+    #[inline(always)]
+    fn abs_gt(self, x: f64) -> [bool; LANES] {
+        self.0.map(|a| a.abs() > x)
+    }
+    #[inline(always)]
+    fn sin_cos_where(mask: [bool; LANES], angle: Self, s: &mut Self, c: &mut Self) {
+        for l in 0..LANES {
+            if mask[l] {
+                (s.0[l], c.0[l]) = angle.0[l].sin_cos();
+            }
+        }
+    }
     #[inline(always)]
     fn splat(x: f64) -> Self {
         F64x4([x; LANES])
