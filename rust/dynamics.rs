@@ -913,10 +913,7 @@ mod tests {
             .unwrap();
             forward_dynamics_n::<5>(&m, &mut d2, &Q, &QD, &torque, locked, &mut a2).unwrap();
             for i in 0..5 {
-                assert!(
-                    (a1[i] - a2[i]).abs() <= 1e-12 * (1.0 + a2[i].abs()),
-                    "{a1:?} {a2:?}"
-                );
+                assert_eq!(a1[i].to_bits(), a2[i].to_bits(), "{a1:?} {a2:?}");
             }
         }
         let (mut p1, mut c1, mut g1) = ([0.0; 5], [0.0; 5], [0.0; 5]);
@@ -929,7 +926,7 @@ mod tests {
             .chain(&g1)
             .zip(p2.iter().chain(&c2).chain(&g2))
         {
-            assert!((x - y).abs() <= 1e-12 * (1.0 + y.abs()), "{x} {y}");
+            assert_eq!(x.to_bits(), y.to_bits(), "{x} {y}");
         }
     }
 

@@ -215,3 +215,194 @@ fn lanes_step<const N: usize>(
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::decision::DecisionConfig;
+    use crate::faults::{Fault, FaultKind};
+    use crate::model::{Model, PAPER5_TOML};
+    use crate::observer::LinearObserver;
+    use crate::sim::{Controller, Peaks, ResidualConfig, Sensors, SimConfig, VelocitySource};
+    use nalgebra::{DMatrix, DVector};
+
+    /// Simulation `lane` of a group: a lock (even lanes) or a torque fault of size `big` (lane 1)
+    /// or 3 N m, on joint `lane`; observer bandwidths `nlo_w` and `bank_w` (large ones make the
+    /// explicit updates blow up, which fails that simulation).
+    fn sim(
+        lane: usize,
+        kp: f64,
+        big: f64,
+        nlo_w: f64,
+        bank_w: f64,
+        src: VelocitySource,
+    ) -> Simulation {
+        let model = Model::from_toml_str(PAPER5_TOML, "paper5").unwrap();
+        let n = 5;
+        let mut spec = model.spec.clone();
+        spec.joints[2].link.mass *= 1.0 + 0.05 * lane as f64;
+        let res_model = Model::from_spec(spec, "res").unwrap();
+        let q0 = vec![0.3, -0.2, 0.7, 0.1, -0.4];
+        let cfg = SimConfig {
+            dt: 1e-3,
+            controller: Controller {
+                q_ref: q0.iter().map(|q| q + 0.1).collect(),
+                v_e: vec![0.0; n],
+                kp: DMatrix::identity(n, n) * kp,
+                kv: DMatrix::zeros(n, n),
+                position_from_estimate: vec![false; n],
+            },
+            observer: LinearObserver {
+                phi: DMatrix::identity(n, n) * 0.9,
+                gamma_v: DMatrix::zeros(n, n),
+                gamma_y: DMatrix::identity(n, n) * 0.1,
+                c: DMatrix::identity(n, n),
+                d: DMatrix::identity(n, n) * 0.01,
+                q_e: DVector::zeros(n),
+                v_e: DVector::zeros(n),
+            },
+            sensors: Sensors {
+                noise_std: vec![1e-4; n],
+                resolution: vec![0.0; n],
+                seed: lane as u64,
+            },
+            faults: vec![Fault {
+                kind: if lane % 2 == 0 {
+                    FaultKind::JointLocked
+                } else {
+                    FaultKind::ActuatorTorque(if lane == 1 { big } else { 3.0 })
+                },
+                joint: lane,
+                onset: 0.05,
+                end: f64::INFINITY,
+            }],
+            residuals: ResidualConfig {
+                model: res_model,
+                nonlinear_observer: Some(vec![nlo_w; n]),
+                momentum_gain: Some(vec![20.0; n]),
+                velocity_source: src,
+                bank: Some((bank_w, 5.0, 3)),
+            },
+            decision: DecisionConfig {
+                thresholds: [
+                    Some(vec![0.01; n]),
+                    Some(vec![0.5; n]),
+                    Some(vec![0.01; n]),
+                    Some(vec![0.01; n]),
+                ],
+                hold: 0.0,
+                arm_time: 0.01,
+                isolation_window: 0.01,
+                persistence: 0.01,
+                jump_ratio: 4.0,
+                enabled: vec![true; n],
+            },
+            record_every: 1,
+        };
+        let x0: Vec<f64> = q0.iter().cloned().chain([0.0; 5]).collect();
+        let mut s = Simulation::new(model, cfg, &x0, &vec![0.0; n]).unwrap();
+        s.peaks = Some(Peaks::new(0.01, 0.05));
+        s
+    }
+
+    /// Four simulations in lockstep and the same four alone: results, step counts, plant,
+    /// observer and bank states, peaks and decisions are equal (compared bit for bit through
+    /// their Debug form).
+    fn check(mk: &dyn Fn(usize) -> Simulation, t_end: f64) {
+        let mut a: Vec<Simulation> = (0..4).map(mk).collect();
+        let mut b: Vec<Simulation> = (0..4).map(mk).collect();
+        let [s0, s1, s2, s3] = &mut a[..] else {
+            panic!()
+        };
+        assert!(compatible(&[&mut *s0, &mut *s1, &mut *s2, &mut *s3], t_end));
+        let ra = run_lanes([s0, s1, s2, s3], t_end);
+        for l in 0..4 {
+            let rb = b[l].run(t_end, false, false).map(|_| ());
+            assert_eq!(format!("{:?}", ra[l]), format!("{:?}", rb));
+            assert_eq!(a[l].step, b[l].step);
+            assert_eq!(format!("{:?}", a[l].x), format!("{:?}", b[l].x));
+            assert_eq!(
+                format!("{:?}", a[l].nlo.as_ref().map(|o| &o.x)),
+                format!("{:?}", b[l].nlo.as_ref().map(|o| &o.x))
+            );
+            assert_eq!(
+                format!("{:?}", a[l].bank.iter().map(|o| &o.x).collect::<Vec<_>>()),
+                format!("{:?}", b[l].bank.iter().map(|o| &o.x).collect::<Vec<_>>())
+            );
+            let (pa, pb) = (a[l].peaks.as_ref().unwrap(), b[l].peaks.as_ref().unwrap());
+            assert_eq!(
+                format!("{:?}{:?}", pa.before, pa.after),
+                format!("{:?}{:?}", pb.before, pb.after)
+            );
+            assert_eq!(
+                format!(
+                    "{:?}{:?}{:?}{}",
+                    a[l].decision.detection,
+                    a[l].decision.isolation,
+                    a[l].decision.confirmed,
+                    a[l].decision.crossings.len()
+                ),
+                format!(
+                    "{:?}{:?}{:?}{}",
+                    b[l].decision.detection,
+                    b[l].decision.isolation,
+                    b[l].decision.confirmed,
+                    b[l].decision.crossings.len()
+                )
+            );
+        }
+    }
+
+    #[test]
+    fn lockstep_runs_end_where_lone_runs_end() {
+        check(
+            &|l| sim(l, 20.0, 3.0, 50.0, 50.0, VelocitySource::LinearObserver),
+            0.3,
+        );
+        check(
+            &|l| sim(l, 20.0, 3.0, 50.0, 50.0, VelocitySource::NonlinearObserver),
+            0.3,
+        );
+    }
+    #[test]
+    fn a_run_whose_plant_fails_leaves_the_others_where_they_would_be() {
+        for big in [1e300, 1e200, 1e150, 1e100, 1e50, 1e20, 1e10] {
+            check(
+                &|l| sim(l, 20.0, big, 50.0, 50.0, VelocitySource::LinearObserver),
+                0.3,
+            );
+        }
+    }
+    #[test]
+    fn a_run_whose_nonlinear_observer_fails_leaves_the_others_where_they_would_be() {
+        check(
+            &|l| {
+                sim(
+                    l,
+                    20.0,
+                    3.0,
+                    if l == 2 { 5000.0 } else { 50.0 },
+                    50.0,
+                    VelocitySource::LinearObserver,
+                )
+            },
+            0.3,
+        );
+    }
+    #[test]
+    fn a_run_whose_bank_fails_leaves_the_others_where_they_would_be() {
+        check(
+            &|l| {
+                sim(
+                    l,
+                    20.0,
+                    3.0,
+                    50.0,
+                    if l == 3 { 2000.0 } else { 50.0 },
+                    VelocitySource::LinearObserver,
+                )
+            },
+            0.3,
+        );
+    }
+}
