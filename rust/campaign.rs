@@ -34,7 +34,8 @@ pub struct Summary {
     pub peak_after: [Vec<f64>; FAMILIES],
     /// Simulated time (s).
     pub t_end: f64,
-    /// The run stepped in lockstep with three others (`lockstep::run_lanes`).
+    /// The run started in lockstep with three others (`lockstep::run_lanes`); it may have
+    /// finished alone after one of them failed.
     pub lockstep: bool,
 }
 
@@ -50,15 +51,21 @@ fn summary(mut sim: Simulation, lockstep: bool) -> Summary {
     let n = sim.n();
     let Peaks { before, after, .. } = sim.peaks.take().expect("set by start");
     // a family that is on has n channels on both sides, even a side with no step in it
-    let fill = |mut p: [Vec<f64>; FAMILIES], other: &[Vec<f64>; FAMILIES]| {
-        for (a, b) in p.iter_mut().zip(other) {
-            if a.is_empty() && !b.is_empty() {
+    let on = [
+        true,
+        sim.momentum.is_some(),
+        sim.nlo.is_some(),
+        !sim.bank.is_empty(),
+    ];
+    let fill = |mut p: [Vec<f64>; FAMILIES]| {
+        for (a, &on) in p.iter_mut().zip(&on) {
+            if on && a.is_empty() {
                 a.resize(n, 0.0);
             }
         }
         p
     };
-    let (peak_before, peak_after) = (fill(before.clone(), &after), fill(after, &before));
+    let (peak_before, peak_after) = (fill(before), fill(after));
     Summary {
         detection: sim.decision.detection,
         isolation: sim.decision.isolation,
@@ -105,11 +112,19 @@ fn run_group(jobs: &[Job]) -> Vec<Result<Summary, SimError>> {
 }
 
 /// Run every job, in parallel on `threads` worker threads (0: rayon's default), four at a
-/// time in lockstep.
+/// time in lockstep when there are at least four per thread. Jobs keep residual peaks, not
+/// time series, so their `record_every` plays no part.
 pub fn run_batch(jobs: &[Job], threads: usize) -> Vec<Result<Summary, SimError>> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .expect("thread pool");
-    pool.install(|| jobs.par_chunks(LANES).flat_map_iter(run_group).collect())
+    pool.install(|| {
+        // too few jobs to keep every thread busy with groups of four: one by one
+        if jobs.len() < LANES * rayon::current_num_threads() {
+            jobs.par_iter().map(run_job).collect()
+        } else {
+            jobs.par_chunks(LANES).flat_map_iter(run_group).collect()
+        }
+    })
 }

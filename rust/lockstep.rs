@@ -68,7 +68,9 @@ fn run_lanes_n<const N: usize>(
     let mut recs: [Record; LANES] = Default::default();
     let mut results: [Option<Result<(), SimError>>; LANES] = Default::default();
     let steps = sims[0].steps_to(t_end);
-    for _ in 0..steps {
+    for k in 0..steps {
+        // what a lone run would still take after this step
+        let left = steps - k - 1;
         let mut states: [Option<StepState>; LANES] = Default::default();
         for l in 0..LANES {
             match sims[l].step_begin(&mut recs[l]) {
@@ -103,7 +105,7 @@ fn run_lanes_n<const N: usize>(
         for l in 0..LANES {
             if results[l].is_none() {
                 let st = states[l].as_ref().expect("a lane without error began");
-                results[l] = Some(finish_alone(sims[l], st, stage, t_end));
+                results[l] = Some(finish_alone(sims[l], st, stage, left));
             }
         }
         return results.map(|r| r.expect("every lane finished"));
@@ -111,12 +113,12 @@ fn run_lanes_n<const N: usize>(
     results.map(|r| r.unwrap_or(Ok(())))
 }
 
-/// The rest of the step from `stage`, then the run to `t_end`, for one simulation.
+/// The rest of the step from `stage`, then the `left` steps of the run, for one simulation.
 fn finish_alone(
     sim: &mut Simulation,
     st: &StepState,
     stage: Stage,
-    t_end: f64,
+    left: usize,
 ) -> Result<(), SimError> {
     match stage {
         Stage::Nlo => {
@@ -129,10 +131,10 @@ fn finish_alone(
             sim.step_plant(st)?;
         }
         Stage::Plant => sim.step_plant(st)?,
-        Stage::Done => return sim.run(t_end, false, false).map(|_| ()),
+        Stage::Done => return sim.run_steps(left, false, false).map(|_| ()),
     }
     sim.step_end(st)?;
-    sim.run(t_end, false, false).map(|_| ())
+    sim.run_steps(left, false, false).map(|_| ())
 }
 
 /// One update of four nonlinear observers (each with its measurements, brakes and step): the

@@ -789,7 +789,7 @@ use crate::campaign::{run_batch as core_run_batch, Job};
 /// `splits` (peak split times, s) are lists of equal length. Returns one dict per run with
 /// `detection`, `isolation` (tuples or None; joints 0-based), `crossings`, `peak_before` and
 /// `peak_after` (dict family -> array (n,) or None), `t_end` and `lockstep` (whether the run
-/// stepped with three others, its dynamics in SIMD lanes).
+/// started in lockstep with three others, its dynamics in SIMD lanes).
 #[pyfunction]
 #[pyo3(signature = (robot, configs, x0s, z0s, t_end, splits, watch_from, threads=0, residual_robot=None))]
 #[allow(clippy::too_many_arguments)]

@@ -562,8 +562,18 @@ impl Simulation {
         stop_on_detection: bool,
         stop_on_isolation: bool,
     ) -> Result<(Record, StopReason), SimError> {
-        let n = self.n();
         let steps = self.steps_to(t_end);
+        self.run_steps(steps, stop_on_detection, stop_on_isolation)
+    }
+
+    /// `run` for a number of steps (what `run` counts once from `t_end`).
+    pub(crate) fn run_steps(
+        &mut self,
+        steps: usize,
+        stop_on_detection: bool,
+        stop_on_isolation: bool,
+    ) -> Result<(Record, StopReason), SimError> {
+        let n = self.n();
         let every = self.cfg.record_every;
         let mut rec = Record::default();
         let cap = if self.peaks.is_some() {

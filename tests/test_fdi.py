@@ -259,7 +259,8 @@ def test_lockstep_batches_give_the_single_runs_bit_for_bit(motion):
         ([], 8),
     ]
     t_end = MOTION_ONSET + 0.1
-    together = setup.run_batch(runs, t_end, thresholds=T, watch_from=0.1)
+    # one thread: the eight runs make two groups of four on any machine
+    together = setup.run_batch(runs, t_end, thresholds=T, watch_from=0.1, threads=1)
     alone = [setup.run_batch([r], t_end, thresholds=T, watch_from=0.1)[0] for r in runs]
     assert len(together) == len(alone) == 8
     assert all(o["lockstep"] for o in together) and not any(o["lockstep"] for o in alone)
