@@ -336,22 +336,17 @@ mod tests {
                 format!("{:?}{:?}", pa.before, pa.after),
                 format!("{:?}{:?}", pb.before, pb.after)
             );
-            assert_eq!(
+            let decision = |s: &Simulation| {
+                let d = &s.decision;
                 format!(
                     "{:?}{:?}{:?}{}",
-                    a[l].decision.detection,
-                    a[l].decision.isolation,
-                    a[l].decision.confirmed,
-                    a[l].decision.crossings.len()
-                ),
-                format!(
-                    "{:?}{:?}{:?}{}",
-                    b[l].decision.detection,
-                    b[l].decision.isolation,
-                    b[l].decision.confirmed,
-                    b[l].decision.crossings.len()
+                    d.detection,
+                    d.isolation,
+                    d.confirmed,
+                    d.crossings.len()
                 )
-            );
+            };
+            assert_eq!(decision(&a[l]), decision(&b[l]));
         }
     }
 
