@@ -25,12 +25,64 @@ pub fn transform_sc(sa: f64, ca: f64, d: f64, theta: f64, r: f64) -> (Matrix3<f6
 /// The rotation of frame i in frame i-1, R = Rot_x(α) Rot_z(θ + q), kept as its sines and
 /// cosines: applying it, its transpose, or the congruence R I Rᵀ costs about half as much as
 /// with a full 3x3 matrix (the hot path of the dynamics).
+///
+/// When the twist α is a multiple of 90° (`Twist`), the products with Rot_x(α) are
+/// permutations and sign changes, written out: for paper5 (α = 0°, 90°, 0°, 0°, 90°) this
+/// halves the work of the rotations. They give the same numbers as the general products with
+/// the exact cosine and sine (which the model stores for such angles), up to the sign of a zero.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MdhRotation<T = f64> {
     pub ct: T,
     pub st: T,
     pub ca: T,
     pub sa: T,
+    pub twist: Twist,
+}
+
+/// A twist α whose cosine and sine are exactly 0 or ±1, or any other (`General`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Twist {
+    /// α = 0: Rot_x is the identity.
+    Zero,
+    /// α = 90°: (x, y, z) ↦ (x, −z, y).
+    Quarter,
+    /// α = −90°: (x, y, z) ↦ (x, z, −y).
+    MinusQuarter,
+    /// α = 180°: (x, y, z) ↦ (x, −y, −z).
+    Half,
+    General,
+}
+
+impl Twist {
+    /// The twist whose cosine and sine are `ca` and `sa` exactly.
+    pub fn of(ca: f64, sa: f64) -> Twist {
+        if ca == 1.0 && sa == 0.0 {
+            Twist::Zero
+        } else if ca == 0.0 && sa == 1.0 {
+            Twist::Quarter
+        } else if ca == 0.0 && sa == -1.0 {
+            Twist::MinusQuarter
+        } else if ca == -1.0 && sa == 0.0 {
+            Twist::Half
+        } else {
+            Twist::General
+        }
+    }
+}
+
+/// sin and cos of an angle given in degrees, exact (0 or ±1) at the multiples of 90°, where
+/// `to_radians().sin_cos()` leaves a round-off such as cos 90° = 6.1e-17.
+pub fn sin_cos_deg(deg: f64) -> (f64, f64) {
+    if deg.is_finite() && deg % 90.0 == 0.0 {
+        match (deg / 90.0).rem_euclid(4.0) as u8 {
+            0 => (0.0, 1.0),
+            1 => (1.0, 0.0),
+            2 => (0.0, -1.0),
+            _ => (-1.0, 0.0),
+        }
+    } else {
+        deg.to_radians().sin_cos()
+    }
 }
 
 impl MdhRotation {
@@ -39,6 +91,7 @@ impl MdhRotation {
         st: 0.0,
         ca: 1.0,
         sa: 0.0,
+        twist: Twist::Zero,
     };
 
     pub fn matrix(&self) -> Matrix3<f64> {
@@ -55,20 +108,29 @@ impl<T: Real> MdhRotation<T> {
             self.ct * v[0] - self.st * v[1],
             self.st * v[0] + self.ct * v[1],
         );
-        Vector3::new(
-            x,
-            self.ca * y - self.sa * v[2],
-            self.sa * y + self.ca * v[2],
-        )
+        let (y, z) = match self.twist {
+            Twist::Zero => (y, v[2]),
+            Twist::Quarter => (-v[2], y),
+            Twist::MinusQuarter => (v[2], -y),
+            Twist::Half => (-y, -v[2]),
+            Twist::General => (self.ca * y - self.sa * v[2], self.sa * y + self.ca * v[2]),
+        };
+        Vector3::new(x, y, z)
     }
 
     /// Rᵀ v.
     #[inline(always)]
     pub fn tr_mul(&self, v: &Vector3<T>) -> Vector3<T> {
-        let (y, z) = (
-            self.ca * v[1] + self.sa * v[2],
-            -self.sa * v[1] + self.ca * v[2],
-        );
+        let (y, z) = match self.twist {
+            Twist::Zero => (v[1], v[2]),
+            Twist::Quarter => (v[2], -v[1]),
+            Twist::MinusQuarter => (-v[2], v[1]),
+            Twist::Half => (-v[1], -v[2]),
+            Twist::General => (
+                self.ca * v[1] + self.sa * v[2],
+                -self.sa * v[1] + self.ca * v[2],
+            ),
+        };
         Vector3::new(
             self.ct * v[0] + self.st * y,
             -self.st * v[0] + self.ct * y,
@@ -97,13 +159,23 @@ impl<T: Real> MdhRotation<T> {
         let xz1 = c * xz - s * yz;
         let yz1 = s * xz + c * yz;
         // about x
-        let (c, s) = (self.ca, self.sa);
-        let (cc, ss, cs) = (c * c, s * s, c * s);
-        let yy2 = cc * yy1 - two * cs * yz1 + ss * zz;
-        let zz2 = ss * yy1 + two * cs * yz1 + cc * zz;
-        let yz2 = cs * (yy1 - zz) + (cc - ss) * yz1;
-        let xy2 = c * xy1 - s * xz1;
-        let xz2 = s * xy1 + c * xz1;
+        let (xy2, xz2, yy2, yz2, zz2) = match self.twist {
+            Twist::Zero => (xy1, xz1, yy1, yz1, zz),
+            Twist::Quarter => (-xz1, xy1, zz, -yz1, yy1),
+            Twist::MinusQuarter => (xz1, -xy1, zz, -yz1, yy1),
+            Twist::Half => (-xy1, -xz1, yy1, yz1, zz),
+            Twist::General => {
+                let (c, s) = (self.ca, self.sa);
+                let (cc, ss, cs) = (c * c, s * s, c * s);
+                (
+                    c * xy1 - s * xz1,
+                    s * xy1 + c * xz1,
+                    cc * yy1 - two * cs * yz1 + ss * zz,
+                    cs * (yy1 - zz) + (cc - ss) * yz1,
+                    ss * yy1 + two * cs * yz1 + cc * zz,
+                )
+            }
+        };
         Matrix3::new(xx1, xy2, xz2, xy2, yy2, yz2, xz2, yz2, zz2)
     }
 }
@@ -116,7 +188,7 @@ pub fn world_frames(model: &Model, q: &[f64]) -> (Vec<Matrix3<f64>>, Vec<Vector3
     let mut r0 = Matrix3::identity();
     let mut p0 = Vector3::zeros();
     for (i, j) in model.joints.iter().enumerate() {
-        let (r, p) = joint_transform(j.alpha, j.d, j.theta + q[i], j.r);
+        let (r, p) = transform_sc(j.sin_alpha, j.cos_alpha, j.d, j.theta + q[i], j.r);
         p0 += r0 * p;
         r0 *= r;
         rw.push(r0);
@@ -176,20 +248,39 @@ mod tests {
 
     #[test]
     fn structured_rotation_matches_the_matrix() {
-        let r = MdhRotation {
-            ct: 0.3f64.cos(),
-            st: 0.3f64.sin(),
-            ca: 1.1f64.cos(),
-            sa: 1.1f64.sin(),
-        };
-        let m = r.matrix();
-        let (rm, _) = joint_transform(1.1, 0.0, 0.3, 0.0);
-        assert!((m - rm).abs().max() < 1e-15);
-        let v = Vector3::new(0.3, -1.2, 0.7);
-        assert!((r.mul(&v) - m * v).norm() < 1e-15);
-        assert!((r.tr_mul(&v) - m.transpose() * v).norm() < 1e-15);
-        let s = Matrix3::new(2.0, 0.1, -0.3, 0.1, 1.5, 0.2, -0.3, 0.2, 1.1);
-        assert!((r.congruence(&s) - m * s * m.transpose()).abs().max() < 1e-14);
+        // a general twist, and each special one: the written-out products against the
+        // matrix, and (for the special ones) bit for bit against the general products with
+        // the same exact cosine and sine
+        for alpha_deg in [63.0f64, 0.0, 90.0, -90.0, 180.0, 450.0, -270.0] {
+            let (sa, ca) = sin_cos_deg(alpha_deg);
+            let twist = Twist::of(ca, sa);
+            assert_eq!(twist == Twist::General, alpha_deg == 63.0, "{alpha_deg}");
+            let r = MdhRotation {
+                ct: 0.3f64.cos(),
+                st: 0.3f64.sin(),
+                ca,
+                sa,
+                twist,
+            };
+            let m = r.matrix();
+            let (rm, _) = joint_transform(alpha_deg.to_radians(), 0.0, 0.3, 0.0);
+            assert!((m - rm).abs().max() < 1e-15);
+            let v = Vector3::new(0.3, -1.2, 0.7);
+            assert!((r.mul(&v) - m * v).norm() < 1e-15);
+            assert!((r.tr_mul(&v) - m.transpose() * v).norm() < 1e-15);
+            let s = Matrix3::new(2.0, 0.1, -0.3, 0.1, 1.5, 0.2, -0.3, 0.2, 1.1);
+            assert!((r.congruence(&s) - m * s * m.transpose()).abs().max() < 1e-14);
+            let g = MdhRotation {
+                twist: Twist::General,
+                ..r
+            };
+            assert_eq!(r.mul(&v), g.mul(&v), "{alpha_deg}");
+            assert_eq!(r.tr_mul(&v), g.tr_mul(&v), "{alpha_deg}");
+            assert_eq!(r.congruence(&s), g.congruence(&s), "{alpha_deg}");
+        }
+        assert_eq!(sin_cos_deg(90.0), (1.0, 0.0));
+        assert_eq!(sin_cos_deg(-180.0), (0.0, -1.0));
+        assert_eq!(sin_cos_deg(30.0), 30f64.to_radians().sin_cos());
     }
 
     #[test]

@@ -5,6 +5,7 @@
 //! Every error names the source, the joint (1-based) and the field.
 
 use crate::dynamics::KernelModel;
+use crate::kinematics::sin_cos_deg;
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -281,7 +282,8 @@ impl Model {
                 }
             }
             let alpha = js.alpha_deg.to_radians();
-            let (sin_alpha, cos_alpha) = alpha.sin_cos();
+            // exact at the multiples of 90° (the kernels then skip the products with 0 and 1)
+            let (sin_alpha, cos_alpha) = sin_cos_deg(js.alpha_deg);
             let com = Vector3::from(js.link.com);
             joints.push(Joint {
                 alpha,
