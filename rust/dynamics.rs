@@ -26,7 +26,7 @@
 //! (campaigns run their simulations four in lockstep).
 
 use crate::kernel::{head, head_mut};
-use crate::kinematics::{world_frames, MdhRotation};
+use crate::kinematics::{world_frames, MdhRotation, Twist};
 use crate::lanes::{F64x4, Real, LANES};
 use crate::model::{Model, MAX_JOINTS};
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, SMatrix, SVector, Vector3, Vector6};
@@ -41,6 +41,8 @@ pub struct KernelJoint<T> {
     pub theta: T,
     pub sin_alpha: T,
     pub cos_alpha: T,
+    /// The twist α when it is a multiple of 90° (the same in every lane).
+    pub twist: Twist,
     /// Origin of this frame in its parent, (d, −r sin α, r cos α) (m).
     pub origin: Vector3<T>,
     pub mass: T,
@@ -75,6 +77,7 @@ impl KernelModel<f64> {
                     theta: j.theta,
                     sin_alpha: j.sin_alpha,
                     cos_alpha: j.cos_alpha,
+                    twist: Twist::of(j.cos_alpha, j.sin_alpha),
                     origin: Vector3::new(j.d, -j.r * j.sin_alpha, j.r * j.cos_alpha),
                     mass: j.mass,
                     com: j.com,
@@ -124,6 +127,15 @@ impl<T: Real> KernelModel<T> {
                     theta: s(|j| j.theta),
                     sin_alpha: s(|j| j.sin_alpha),
                     cos_alpha: s(|j| j.cos_alpha),
+                    // the written-out products only where every lane has that twist
+                    twist: if models
+                        .iter()
+                        .all(|m| m.joints[i].twist == models[0].joints[i].twist)
+                    {
+                        models[0].joints[i].twist
+                    } else {
+                        Twist::General
+                    },
                     origin: v(|j| j.origin),
                     mass: s(|j| j.mass),
                     com: v(|j| j.com),
@@ -212,6 +224,7 @@ impl<T: Real> Data<T> {
             st: T::zero(),
             ca: T::one(),
             sa: T::zero(),
+            twist: Twist::Zero,
         };
         Data {
             n,
@@ -248,6 +261,7 @@ impl<T: Real> Data<T> {
             st,
             ca: j.cos_alpha,
             sa: j.sin_alpha,
+            twist: j.twist,
         };
     }
 
@@ -653,6 +667,10 @@ pub fn ldlt_solve_in_place(h: &mut MatN, b: &mut VecN, n: usize) -> Result<(), S
     with_n!(n, N => ldlt_solve_n::<f64, N>(h, b))
 }
 
+/// Row by row (up-looking): row j of L from u_jk = l_jk d_k = h_jk − Σ_{m<k} u_jm l_km, then
+/// d_j = h_jj − Σ_k u_jk l_jk, with the forward substitution L z = b folded into the same
+/// pass. The chain of dependent operations (what bounds a 5 x 5 solve, not the operation
+/// count) is then one division, one product and one subtraction per row.
 #[inline(always)]
 fn ldlt_solve_n<T: Real, const N: usize>(
     h: &mut MatN<T>,
@@ -660,38 +678,33 @@ fn ldlt_solve_n<T: Real, const N: usize>(
 ) -> Result<(), SingularMassMatrix> {
     let mut inv_d = [T::zero(); N];
     for j in 0..N {
+        let mut u = [T::zero(); N];
+        let mut zj = b[j];
         let mut dj = h[(j, j)];
         for k in 0..j {
-            dj -= h[(j, k)] * h[(j, k)] * h[(k, k)];
+            let mut ujk = h[(j, k)];
+            for m in 0..k {
+                ujk -= u[m] * h[(k, m)];
+            }
+            u[k] = ujk;
+            let ljk = ujk * inv_d[k];
+            h[(j, k)] = ljk;
+            zj -= ljk * b[k];
+            dj -= ujk * ljk;
         }
         if !dj.all_positive() {
             return Err(SingularMassMatrix);
         }
         h[(j, j)] = dj;
         inv_d[j] = T::one() / dj;
-        for i in j + 1..N {
-            let mut lij = h[(i, j)];
-            for k in 0..j {
-                lij -= h[(i, k)] * h[(j, k)] * h[(k, k)];
-            }
-            h[(i, j)] = lij * inv_d[j];
-        }
-    }
-    for i in 0..N {
-        for k in 0..i {
-            let t = h[(i, k)] * b[k];
-            b[i] -= t;
-        }
-    }
-    for i in 0..N {
-        let t = inv_d[i];
-        b[i] *= t;
+        b[j] = zj;
     }
     for i in (0..N).rev() {
+        let mut xi = b[i] * inv_d[i];
         for k in i + 1..N {
-            let t = h[(k, i)] * b[k];
-            b[i] -= t;
+            xi -= h[(k, i)] * b[k];
         }
+        b[i] = xi;
     }
     Ok(())
 }
