@@ -89,6 +89,94 @@ impl LinearObserver {
     }
 }
 
+/// `LinearObserver` packed for the per-step products, row by row:
+/// z⁺ = [Φ Γv Γy] [z; v − v_e; y − q_e] and [ŷ − q_e; q̂̇] = [C; D] z, each row one contiguous
+/// dot product (nalgebra's `gemv` on dynamic matrices of these sizes costs about 3x more).
+#[derive(Clone, Debug)]
+pub struct PackedLinearObserver {
+    n: usize,
+    nz: usize,
+    /// nz rows of [Φ Γv Γy] (nz + 2n columns).
+    step: Vec<f64>,
+    /// 2n rows of [C; D] (nz columns).
+    out: Vec<f64>,
+    q_e: Vec<f64>,
+    v_e: Vec<f64>,
+    /// [z; v − v_e; y − q_e]
+    w: Vec<f64>,
+}
+
+/// Σ a_k b_k over equal lengths, in four interleaved partial sums (so it vectorizes).
+#[inline(always)]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for l in 0..4 {
+            acc[l] += x[l] * y[l];
+        }
+    }
+    let mut s = (acc[0] + acc[2]) + (acc[1] + acc[3]);
+    for (x, y) in ra.iter().zip(rb) {
+        s += x * y;
+    }
+    s
+}
+
+impl PackedLinearObserver {
+    pub fn new(o: &LinearObserver) -> Self {
+        let (n, nz) = (o.q_e.len(), o.nz());
+        let cols = nz + 2 * n;
+        let mut step = Vec::with_capacity(nz * cols);
+        for r in 0..nz {
+            step.extend(o.phi.row(r).iter());
+            step.extend(o.gamma_v.row(r).iter());
+            step.extend(o.gamma_y.row(r).iter());
+        }
+        let mut out = Vec::with_capacity(2 * n * nz);
+        for m in [&o.c, &o.d] {
+            for r in 0..n {
+                out.extend(m.row(r).iter());
+            }
+        }
+        PackedLinearObserver {
+            n,
+            nz,
+            step,
+            out,
+            q_e: o.q_e.iter().copied().collect(),
+            v_e: o.v_e.iter().copied().collect(),
+            w: vec![0.0; cols],
+        }
+    }
+
+    /// ŷ and the velocity estimate from the observer state `z` (`LinearObserver::outputs`).
+    #[inline]
+    pub fn outputs(&self, z: &[f64], y_hat: &mut [f64], qd_hat: &mut [f64]) {
+        let (n, nz) = (self.n, self.nz);
+        for i in 0..n {
+            y_hat[i] = self.q_e[i] + dot(&self.out[i * nz..(i + 1) * nz], z);
+            qd_hat[i] = dot(&self.out[(n + i) * nz..(n + i + 1) * nz], z);
+        }
+    }
+
+    /// One update with `v` and `y` held over the step (`LinearObserver::update`).
+    #[inline]
+    pub fn update(&mut self, z: &mut [f64], v: &[f64], y: &[f64]) {
+        let (n, nz) = (self.n, self.nz);
+        let cols = nz + 2 * n;
+        self.w[..nz].copy_from_slice(z);
+        for i in 0..n {
+            self.w[nz + i] = v[i] - self.v_e[i];
+            self.w[nz + n + i] = y[i] - self.q_e[i];
+        }
+        for (r, zr) in z.iter_mut().enumerate() {
+            *zr = dot(&self.step[r * cols..(r + 1) * cols], &self.w);
+        }
+    }
+}
+
 /// A nonlinear model-based observer using the measurements flagged in `uses`.
 #[derive(Clone, Debug)]
 pub struct NonlinearObserver {
@@ -154,5 +242,50 @@ impl NonlinearObserver {
             qd[i] += h * (self.qdd[i] + self.l2[i] * e);
             q[i] += h * (qd[i] + self.l1[i] * e);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn packed_linear_observer_matches_the_matrix_products() {
+        let (n, nz) = (5, 10);
+        let m = |r, c, k: usize| {
+            DMatrix::from_fn(r, c, |i, j| {
+                (((i * 7 + j * 3 + k) % 11) as f64 - 5.0) * 0.013
+            })
+        };
+        let o = LinearObserver {
+            phi: m(nz, nz, 0),
+            gamma_v: m(nz, n, 1),
+            gamma_y: m(nz, n, 2),
+            c: m(n, nz, 3),
+            d: m(n, nz, 4),
+            q_e: DVector::from_fn(n, |i, _| 0.1 * i as f64),
+            v_e: DVector::from_fn(n, |i, _| -0.2 * i as f64),
+        };
+        let mut p = PackedLinearObserver::new(&o);
+        let mut z = DVector::from_fn(nz, |i, _| (i as f64 * 0.37).sin());
+        let mut zp: Vec<f64> = z.iter().copied().collect();
+        let (v, y) = ([0.3, -1.0, 2.0, 0.1, 0.0], [0.5, 0.4, -0.3, 0.2, 0.1]);
+        let (mut dv, mut dy, mut tmp) = (DVector::zeros(n), DVector::zeros(n), DVector::zeros(nz));
+        for _ in 0..3 {
+            o.update(&mut z, &v, &y, &mut dv, &mut dy, &mut tmp);
+            p.update(&mut zp, &v, &y);
+        }
+        let (mut yh, mut qh) = (DVector::zeros(n), DVector::zeros(n));
+        o.outputs(&z, &mut yh, &mut qh);
+        let (mut yp, mut qp) = (vec![0.0; n], vec![0.0; n]);
+        p.outputs(&zp, &mut yp, &mut qp);
+        for i in 0..nz {
+            assert!((z[i] - zp[i]).abs() < 1e-15, "z[{i}]");
+        }
+        for i in 0..n {
+            assert!((yh[i] - yp[i]).abs() < 1e-15 && (qh[i] - qp[i]).abs() < 1e-15);
+        }
+        // the products are there: the state moved
+        assert!((z[0] - (0.0f64).sin()).abs() > 1e-3);
     }
 }

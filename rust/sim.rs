@@ -20,7 +20,7 @@ use crate::dynamics::{crba, Data, SingularMassMatrix};
 use crate::faults::{self, Fault};
 use crate::model::{Model, MAX_JOINTS};
 use crate::momentum::MomentumResidual;
-use crate::observer::{LinearObserver, NonlinearObserver};
+use crate::observer::{LinearObserver, NonlinearObserver, PackedLinearObserver};
 use crate::plant::Plant;
 use nalgebra::{DMatrix, DVector};
 use rand::SeedableRng;
@@ -226,6 +226,8 @@ pub fn plastic_stop(
 #[derive(Clone, Debug)]
 pub struct Simulation {
     pub cfg: SimConfig,
+    /// `cfg.observer` packed for the per-step products.
+    obs: PackedLinearObserver,
     pub(crate) plant: Plant,
     res_data: Data,
     pub t: f64,
@@ -254,9 +256,6 @@ pub struct Simulation {
     y: Vec<f64>,
     y_hat: DVector<f64>,
     qd_hat: DVector<f64>,
-    dv: DVector<f64>,
-    dy: DVector<f64>,
-    tmp: DVector<f64>,
     r_bank: Vec<f64>,
     innov: Vec<f64>,
 }
@@ -415,11 +414,11 @@ impl Simulation {
             .clone()
             .map(MomentumResidual::new);
         let res_data = Data::new(&cfg.residuals.model);
-        let nz = cfg.observer.nz();
         let rng = ChaCha8Rng::seed_from_u64(cfg.sensors.seed);
         let nf = cfg.faults.len();
         Ok(Simulation {
             decision: Decision::new(cfg.decision.clone()),
+            obs: PackedLinearObserver::new(&cfg.observer),
             cfg,
             plant: Plant::new(model),
             res_data,
@@ -440,9 +439,6 @@ impl Simulation {
             y: vec![0.0; n],
             y_hat: DVector::zeros(n),
             qd_hat: DVector::zeros(n),
-            dv: DVector::zeros(n),
-            dy: DVector::zeros(n),
-            tmp: DVector::zeros(nz),
             r_bank: vec![0.0; n],
             innov: vec![0.0; n],
         })
@@ -472,8 +468,8 @@ impl Simulation {
         cfg.validate(self.n())?;
         check_vec("z", z, cfg.observer.nz())?;
         self.z = DVector::from_column_slice(z);
-        self.tmp = DVector::zeros(cfg.observer.nz());
         self.decision.reset(cfg.decision.clone());
+        self.obs = PackedLinearObserver::new(&cfg.observer);
         self.cfg = cfg;
         Ok(())
     }
@@ -526,9 +522,11 @@ impl Simulation {
         // the nonlinear observers restart joint j from the linear observer's estimate (which
         // the supervisor re-designs without the faulty sensor) and are corrected with it from
         // now on, instead of running that joint open loop
-        self.cfg
-            .observer
-            .outputs(&self.z, &mut self.y_hat, &mut self.qd_hat);
+        self.obs.outputs(
+            self.z.as_slice(),
+            self.y_hat.as_mut_slice(),
+            self.qd_hat.as_mut_slice(),
+        );
         let n = self.n();
         for ob in self.nlo.iter_mut().chain(self.bank.iter_mut()) {
             ob.x[j] = self.y_hat[j];
@@ -656,8 +654,11 @@ impl Simulation {
         }
         faults::apply_to_measurement(&self.cfg.faults, t, &mut self.y, &mut self.stuck);
         // 3. residuals and estimates
-        let obs = &self.cfg.observer;
-        obs.outputs(&self.z, &mut self.y_hat, &mut self.qd_hat);
+        self.obs.outputs(
+            self.z.as_slice(),
+            self.y_hat.as_mut_slice(),
+            self.qd_hat.as_mut_slice(),
+        );
         for i in 0..n {
             r_l[i] = self.y[i] - self.y_hat[i];
         }
@@ -666,15 +667,20 @@ impl Simulation {
         }
         // 4. control law, clipping, actuator faults
         let c = &self.cfg.controller;
+        let mut e = [0.0; MAX_JOINTS];
+        for j in 0..n {
+            let pos = if c.position_from_estimate[j] {
+                self.y_hat[j]
+            } else {
+                self.y[j]
+            };
+            e[j] = pos - c.q_ref[j];
+        }
+        let qd_hat = self.qd_hat.as_slice();
         for i in 0..n {
             let mut v = c.v_e[i];
             for j in 0..n {
-                let pos = if c.position_from_estimate[j] {
-                    self.y_hat[j]
-                } else {
-                    self.y[j]
-                };
-                v -= c.kp[(i, j)] * (pos - c.q_ref[j]) + c.kv[(i, j)] * self.qd_hat[j];
+                v -= c.kp[(i, j)] * e[j] + c.kv[(i, j)] * qd_hat[j];
             }
             let lim = self.plant.model.joints[i].voltage_limit;
             v_cmd[i] = if self.brakes[i] {
@@ -772,14 +778,7 @@ impl Simulation {
                 .extend(locked[..n].iter().map(|&b| if b { 1.0 } else { 0.0 }));
         }
         // 7. observer updates with the clipped command and y held over the step
-        obs.update(
-            &mut self.z,
-            &v_cmd[..n],
-            &self.y,
-            &mut self.dv,
-            &mut self.dy,
-            &mut self.tmp,
-        );
+        self.obs.update(self.z.as_mut_slice(), &v_cmd[..n], &self.y);
         Ok(StepState {
             t,
             tau_cmd,
