@@ -27,7 +27,7 @@
 
 use crate::kernel::{head, head_mut};
 use crate::kinematics::{world_frames, MdhRotation, Twist};
-use crate::lanes::{F64x4, Real, LANES};
+use crate::lanes::{sin_cos, F64x4, Real, LANES};
 use crate::model::{Model, MAX_JOINTS};
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, SMatrix, SVector, Vector3, Vector6};
 
@@ -248,8 +248,7 @@ impl<T: Real> Data<T> {
     fn update_rotations<const N: usize>(&mut self, joints: &[KernelJoint<T>; N], q: &[T; N]) {
         for i in 0..N {
             let j = &joints[i];
-            let z = T::zero();
-            let (st, ct) = T::map4(j.theta + q[i], z, z, z, |a, _, _, _| a.sin_cos());
+            let (st, ct) = sin_cos(j.theta + q[i]);
             self.set_rotation(i, j, st, ct);
         }
     }

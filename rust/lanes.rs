@@ -40,6 +40,8 @@ pub trait Real:
     fn any(mask: Self::Mask) -> bool;
     /// The lanes where |self| > x.
     fn abs_gt(self, x: f64) -> Self::Mask;
+    /// The lanes where self > o.
+    fn gt(self, o: Self) -> Self::Mask;
     /// In the lanes of `mask`, replace (s, c) by the sine and cosine of `angle`.
     fn sin_cos_where(mask: Self::Mask, angle: Self, s: &mut Self, c: &mut Self);
     /// Lane-wise map of a scalar function of four arguments to a pair.
@@ -63,9 +65,13 @@ impl Real for f64 {
         self.abs() > x
     }
     #[inline(always)]
+    fn gt(self, o: Self) -> bool {
+        self > o
+    }
+    #[inline(always)]
     fn sin_cos_where(mask: bool, angle: Self, s: &mut Self, c: &mut Self) {
         if mask {
-            (*s, *c) = angle.sin_cos();
+            (*s, *c) = sin_cos(angle);
         }
     }
     #[inline(always)]
@@ -94,6 +100,82 @@ impl Real for f64 {
     ) -> (Self, Self) {
         f(a, b, c, d)
     }
+}
+
+/// Beyond this |x| (rad) `sin_cos` hands over to the C library.
+const SIN_COS_REDUCED_MAX: f64 = 1e5;
+
+/// sin x and cos x for every lane, with the same IEEE operations in each, so a lane of
+/// `F64x4` gets bit for bit what `f64` gets, on every machine (the C library's `sincos`
+/// differs between libraries, and runs one lane at a time).
+///
+/// fdlibm's method: x = k π/2 + r with |r| ≤ π/4 (Cody-Waite reduction with π/2 in three
+/// parts, k by the 1.5·2⁵² rounding trick), its minimax polynomials for sin r and cos r on
+/// [−π/4, π/4], and the quadrant k mod 4 by selects. Within 2 ulp of the correctly rounded
+/// value for |x| ≤ 1e5 (tested against the C library); beyond, and for non-finite x, the C
+/// library's result (lane by lane).
+#[inline(always)]
+pub fn sin_cos<T: Real>(x: T) -> (T, T) {
+    const INV_PIO2: f64 = 6.36619772367581382433e-01;
+    const PIO2_1: f64 = 1.57079632673412561417e+00; // first 33 bits of π/2
+    const PIO2_2: f64 = 6.07710050630396597660e-11; // second 33 bits
+    const PIO2_2T: f64 = 2.02226624879595063154e-21; // π/2 − PIO2_1 − PIO2_2
+    const ROUND: f64 = 6755399441055744.0; // 1.5·2⁵²: (y + ROUND) − ROUND rounds y to an integer
+    const S: [f64; 6] = [
+        -1.66666666666666324348e-01,
+        8.33333333332248946124e-03,
+        -1.98412698298579493134e-04,
+        2.75573137070700676789e-06,
+        -2.50507602534068634195e-08,
+        1.58969099521155010221e-10,
+    ];
+    const C: [f64; 6] = [
+        4.16666666666666019037e-02,
+        -1.38888888888741095749e-03,
+        2.48015872894767294178e-05,
+        -2.75573143513906633035e-07,
+        2.08757232129817482790e-09,
+        -1.13596475577881948265e-11,
+    ];
+    let c = T::splat;
+    let (round, one) = (c(ROUND), T::one());
+    let k = (x * c(INV_PIO2) + round) - round;
+    // r = x − k π/2: k PIO2_1 and k PIO2_2 are exact for |k| < 2²⁰
+    let t = x - k * c(PIO2_1);
+    let w = k * c(PIO2_2);
+    let r0 = t - w;
+    let w2 = k * c(PIO2_2T) - ((t - r0) - w);
+    let r = r0 - w2;
+    // sin r and cos r (fdlibm's __kernel_sin and __kernel_cos without the tail)
+    let z = r * r;
+    let ps = c(S[1]) + z * (c(S[2]) + z * (c(S[3]) + z * (c(S[4]) + z * c(S[5]))));
+    let sin_r = r + (z * r) * (c(S[0]) + z * ps);
+    let zz = z * z;
+    let pc = z * (c(C[0]) + z * (c(C[1]) + z * c(C[2])))
+        + zz * zz * (c(C[3]) + z * (c(C[4]) + z * c(C[5])));
+    let hz = c(0.5) * z;
+    let w = one - hz;
+    let cos_r = w + (((one - w) - hz) + z * pc);
+    // quadrant m = k − 4 round(k/4) in {−2, −1, 0, 1, 2}
+    let m = k - c(4.0) * ((k * c(0.25) + round) - round);
+    let m2 = m * m;
+    let odd = m2.gt(c(0.5));
+    let two = m2.gt(c(1.5));
+    let sin_q = T::select(two, sin_r, T::select(odd, cos_r, sin_r));
+    let cos_q = T::select(two, cos_r, T::select(odd, sin_r, cos_r));
+    // sin: − for m in {−2, −1, 2}; cos: − for m in {−2, 1, 2}
+    let s = T::select(c(-0.5).gt(m), -sin_q, sin_q);
+    let s = T::select(m.gt(c(1.5)), -s, s);
+    let co = T::select(m.gt(c(0.5)), -cos_q, cos_q);
+    let co = T::select(c(-1.5).gt(m), -co, co);
+    let (mut s, mut co) = (s, co);
+    let far = x.abs_gt(SIN_COS_REDUCED_MAX);
+    if T::any(far) {
+        let (ls, lc) = T::map4(x, x, x, x, |a, _, _, _| a.sin_cos());
+        s = T::select(far, ls, s);
+        co = T::select(far, lc, co);
+    }
+    (s, co)
 }
 
 /// Four f64 lanes.
@@ -166,11 +248,15 @@ impl Real for F64x4 {
         self.0.map(|a| a.abs() > x)
     }
     #[inline(always)]
+    fn gt(self, o: Self) -> [bool; LANES] {
+        std::array::from_fn(|l| self.0[l] > o.0[l])
+    }
+    #[inline(always)]
     fn sin_cos_where(mask: [bool; LANES], angle: Self, s: &mut Self, c: &mut Self) {
-        for l in 0..LANES {
-            if mask[l] {
-                (s.0[l], c.0[l]) = angle.0[l].sin_cos();
-            }
+        if Self::any(mask) {
+            let (sa, ca) = sin_cos(angle);
+            *s = Self::select(mask, sa, *s);
+            *c = Self::select(mask, ca, *c);
         }
     }
     #[inline(always)]
@@ -220,5 +306,50 @@ mod tests {
         assert!(!F64x4([1.0, 1.0, f64::NAN, 1.0]).all_positive());
         let s = F64x4::select([true, false, true, false], a, b);
         assert_eq!(s.0, [1.5, 7.0, 3.25, 1e300]);
+    }
+
+    /// Against the C library over the angles a joint sees and far beyond (every quadrant,
+    /// near the multiples of π/2), lanes equal to the scalar bit for bit, the hand-over past
+    /// 1e5 and the non-finite inputs.
+    #[test]
+    fn sin_cos_is_within_two_ulp_and_the_same_in_every_lane() {
+        let mut worst = 0.0f64;
+        let mut xs: Vec<f64> = (-200_000..=200_000).map(|i| i as f64 * 1.37e-3).collect();
+        for k in -40..=40 {
+            let a = k as f64 * std::f64::consts::FRAC_PI_2;
+            xs.extend([a, a + 1e-9, a - 3e-13, a + 0.785, a - 0.785]);
+        }
+        xs.extend([0.0, -0.0, 1e-300, -1e-8, 9.9e4, -9.99e4, 3.1e4 + 0.5]);
+        for chunk in xs.chunks(LANES) {
+            let mut v = [0.0; LANES];
+            v[..chunk.len()].copy_from_slice(chunk);
+            let (s4, c4) = sin_cos(F64x4(v));
+            for (l, &x) in chunk.iter().enumerate() {
+                let (s, c) = sin_cos(x);
+                assert_eq!(
+                    (s.to_bits(), c.to_bits()),
+                    (s4.0[l].to_bits(), c4.0[l].to_bits())
+                );
+                let (ls, lc) = x.sin_cos();
+                // error in units of the last place of the exact value (the C library's is
+                // within half an ulp of it)
+                let ulp = |y: f64| (y.abs().max(f64::MIN_POSITIVE) * f64::EPSILON).max(1e-300);
+                worst = worst
+                    .max((s - ls).abs() / ulp(ls))
+                    .max((c - lc).abs() / ulp(lc));
+            }
+        }
+        eprintln!("sin_cos: worst error {worst} ulp");
+        assert!(worst <= 2.0, "worst error {worst} ulp");
+        assert!(
+            worst > 0.0,
+            "not a single difference from the C library: not exercised?"
+        );
+        assert_eq!(sin_cos(0.0f64), (0.0, 1.0));
+        assert_eq!(sin_cos(2e5f64), 2e5f64.sin_cos());
+        let (s, c) = sin_cos(F64x4([f64::NAN, f64::INFINITY, 1.0, 3e6]));
+        assert!(s.0[0].is_nan() && c.0[0].is_nan() && s.0[1].is_nan() && c.0[1].is_nan());
+        assert_eq!((s.0[3], c.0[3]), 3e6f64.sin_cos());
+        assert_eq!((s.0[2], c.0[2]), sin_cos(1.0f64));
     }
 }
