@@ -611,7 +611,34 @@ multiversion!(fn momentum_terms_mv<const N>(
     ctqd: &mut [f64; N],
     g: &mut [f64; N],
 ) -> () => momentum_terms_n {
-    let km = model.kernel();
+    momentum_terms_kernel(model.kernel(), data, q, qd, p, ctqd, g)
+});
+
+multiversion!(
+    /// `momentum_terms` of four states at once, lane l with the constants of `km`'s lane l;
+    /// lane l computes bit for bit what `momentum_terms` computes for it.
+    pub(crate) fn momentum_terms_lanes<const N>(
+    km: &KernelModel<F64x4>,
+    data: &mut Data<F64x4>,
+    q: &[F64x4; N],
+    qd: &[F64x4; N],
+    p: &mut [F64x4; N],
+    ctqd: &mut [F64x4; N],
+    g: &mut [F64x4; N],
+) -> () => momentum_terms_lanes_n {
+    momentum_terms_kernel(km, data, q, qd, p, ctqd, g)
+});
+
+#[inline(always)]
+fn momentum_terms_kernel<T: Real, const N: usize>(
+    km: &KernelModel<T>,
+    data: &mut Data<T>,
+    q: &[T; N],
+    qd: &[T; N],
+    p: &mut [T; N],
+    ctqd: &mut [T; N],
+    g: &mut [T; N],
+) {
     let js = km.joints::<N>();
     data.update_rotations(js, q);
     // forward: velocities (omega, origin velocity in `acc`), gravity in `domega`
@@ -636,7 +663,7 @@ multiversion!(fn momentum_terms_mv<const N>(
     for i in (0..N).rev() {
         let j = &js[i];
         let (w, v) = (data.omega[i], data.acc[i]);
-        let lin = j.mass * (v + w.cross(&j.com));
+        let lin = (v + w.cross(&j.com)) * j.mass;
         let mut ang = mat_vec(&j.inertia, &w) + j.com.cross(&lin);
         let mut lin_sub = lin;
         let mut mass = j.mass;
@@ -647,7 +674,7 @@ multiversion!(fn momentum_terms_mv<const N>(
             lin_sub += rl;
             ang += r.mul(&data.moment[i + 1]) + pc.cross(&rl);
             mass += data.cmass[i + 1];
-            first += r.mul(&data.cfirst[i + 1]) + data.cmass[i + 1] * pc;
+            first += r.mul(&data.cfirst[i + 1]) + pc * data.cmass[i + 1];
         }
         data.force[i] = lin_sub;
         data.moment[i] = ang;
@@ -657,7 +684,7 @@ multiversion!(fn momentum_terms_mv<const N>(
         ctqd[i] = -(z_cross(&w).dot(&ang) + z_cross(&v).dot(&lin_sub));
         g[i] = -first.cross(&data.domega[i])[2];
     }
-});
+}
 
 /// Solve H x = b for the symmetric positive definite top-left n x n block of `h` by an
 /// in-place LDLᵀ factorization (`h` is overwritten, `b` becomes x). A fixed-capacity,

@@ -10,7 +10,9 @@
 //! error in one simulation, simulations that differ in step or residual set) continues on
 //! its own, from exactly where it is.
 
-use crate::dynamics::{forward_dynamics_lanes, Data, KernelModel, SingularMassMatrix};
+use crate::dynamics::{
+    forward_dynamics_lanes, momentum_terms_lanes, Data, KernelModel, SingularMassMatrix,
+};
 use crate::kernel::head_mut;
 use crate::lanes::{F64x4, LANES};
 use crate::observer::NonlinearObserver;
@@ -18,7 +20,8 @@ use crate::plant;
 use crate::sim::{Record, SimError, Simulation, StepState};
 
 /// Whether `sims` can step together to `t_end`: the same joint count, step, clock and number
-/// of steps left, the same residual generators (nonlinear observer, bank and its period), and
+/// of steps left, the same residual generators (nonlinear observer, momentum residual, bank and
+/// its period), and
 /// each keeping peaks rather than time series.
 pub fn compatible(sims: &[&mut Simulation], t_end: f64) -> bool {
     let a = &sims[0];
@@ -29,6 +32,7 @@ pub fn compatible(sims: &[&mut Simulation], t_end: f64) -> bool {
             && s.t.to_bits() == a.t.to_bits()
             && s.steps_to(t_end) == a.steps_to(t_end)
             && s.nlo.is_some() == a.nlo.is_some()
+            && s.momentum.is_some() == a.momentum.is_some()
             && s.bank.len() == a.bank.len()
             && s.bank_period() == a.bank_period()
             && s.peaks.is_some()
@@ -73,9 +77,22 @@ fn run_lanes_n<const N: usize>(
         let left = steps - k - 1;
         let mut states: [Option<StepState>; LANES] = Default::default();
         for l in 0..LANES {
-            match sims[l].step_begin(&mut recs[l]) {
+            match sims[l].step_measure() {
                 Ok(st) => states[l] = Some(st),
                 Err(e) => results[l] = Some(Err(e)),
+            }
+        }
+        // the momentum terms in lanes when every run measured, else each alone
+        if results.iter().all(Option::is_none) {
+            momentum_terms_step::<N>(sims, &res_km, &mut data);
+        } else {
+            for l in (0..LANES).filter(|&l| states[l].is_some()) {
+                sims[l].momentum_terms();
+            }
+        }
+        for l in 0..LANES {
+            if let Some(st) = &mut states[l] {
+                sims[l].step_decide(st, &mut recs[l]);
             }
         }
         let stage = if results.iter().any(Option::is_some) {
@@ -135,6 +152,35 @@ fn finish_alone(
     }
     sim.step_end(st)?;
     sim.run_steps(left, false, false).map(|_| ())
+}
+
+/// The momentum residual's terms of four simulations (at their measurements and velocity
+/// estimates) in lanes, written into each one's residual, as `Simulation::momentum_terms` would.
+fn momentum_terms_step<const N: usize>(
+    sims: &mut [&mut Simulation; LANES],
+    km: &KernelModel<F64x4>,
+    data: &mut Data<F64x4>,
+) {
+    if sims[0].momentum.is_none() {
+        return;
+    }
+    let lane = |f: &dyn Fn(usize, usize) -> f64| -> [F64x4; N] {
+        std::array::from_fn(|i| F64x4(std::array::from_fn(|l| f(l, i))))
+    };
+    let q = lane(&|l, i| sims[l].y_res[i]);
+    let qd = lane(&|l, i| sims[l].momentum_velocity()[i]);
+    let (mut p, mut ct, mut g) = (
+        [F64x4::default(); N],
+        [F64x4::default(); N],
+        [F64x4::default(); N],
+    );
+    momentum_terms_lanes(km, data, &q, &qd, &mut p, &mut ct, &mut g);
+    for (l, sim) in sims.iter_mut().enumerate() {
+        let (pl, cl, gl) = sim.momentum.as_mut().expect("compatible").terms_mut();
+        for i in 0..N {
+            (pl[i], cl[i], gl[i]) = (p[i].0[l], ct[i].0[l], g[i].0[l]);
+        }
+    }
 }
 
 /// One update of four nonlinear observers (each with its measurements, brakes and step): the

@@ -55,8 +55,23 @@ impl MomentumResidual {
         torque: &[f64],
         h: f64,
     ) {
-        let n = model.n();
+        self.compute_terms(model, data, q, qd);
+        self.advance(model, qd, torque, h);
+    }
+
+    /// The first half of `update`: p, Cᵀq̇ and g at (q, q̇).
+    pub fn compute_terms(&mut self, model: &Model, data: &mut Data, q: &[f64], qd: &[f64]) {
         momentum_terms(model, data, q, qd, &mut self.p, &mut self.ct, &mut self.g);
+    }
+
+    /// The terms `compute_terms` writes, to fill from elsewhere (four runs in lanes).
+    pub(crate) fn terms_mut(&mut self) -> (&mut [f64], &mut [f64], &mut [f64]) {
+        (&mut self.p, &mut self.ct, &mut self.g)
+    }
+
+    /// The second half of `update`, with the terms in place.
+    pub fn advance(&mut self, model: &Model, qd: &[f64], torque: &[f64], h: f64) {
+        let n = model.n();
         if !self.started {
             self.p0.copy_from_slice(&self.p[..n]);
             self.integral.iter_mut().for_each(|x| *x = 0.0);

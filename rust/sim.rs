@@ -118,6 +118,10 @@ pub(crate) struct StepState {
     /// Joint torque applied to the plant (faults included).
     pub tau: [f64; MAX_JOINTS],
     pub locked: [bool; MAX_JOINTS],
+    /// Commanded (clipped) and applied voltages, and the paper's residual y − ŷ.
+    pub v_cmd: [f64; MAX_JOINTS],
+    pub v_app: [f64; MAX_JOINTS],
+    pub r_l: [f64; MAX_JOINTS],
     pub bank_due: bool,
     pub det: bool,
     pub iso: bool,
@@ -621,9 +625,43 @@ impl Simulation {
     /// faults, momentum, decision, record (or peaks), linear observer update. What the rest of
     /// the step needs is returned.
     pub(crate) fn step_begin(&mut self, rec: &mut Record) -> Result<StepState, SimError> {
+        let mut st = self.step_measure()?;
+        self.momentum_terms();
+        self.step_decide(&mut st, rec);
+        Ok(st)
+    }
+
+    /// The momentum residual's terms at the measurements of `step_measure` (if it runs).
+    pub(crate) fn momentum_terms(&mut self) {
+        if let Some(m) = &mut self.momentum {
+            let n = self.plant.n();
+            let qd_src: &[f64] = match self.cfg.residuals.velocity_source {
+                VelocitySource::LinearObserver => self.qd_hat.as_slice(),
+                VelocitySource::NonlinearObserver => &self.nlo.as_ref().expect("validated").x[n..],
+            };
+            m.compute_terms(
+                &self.cfg.residuals.model,
+                &mut self.res_data,
+                &self.y_res,
+                qd_src,
+            );
+        }
+    }
+
+    /// The velocity the momentum residual uses (`ResidualConfig::velocity_source`).
+    pub(crate) fn momentum_velocity(&self) -> &[f64] {
+        match self.cfg.residuals.velocity_source {
+            VelocitySource::LinearObserver => self.qd_hat.as_slice(),
+            VelocitySource::NonlinearObserver => {
+                &self.nlo.as_ref().expect("validated").x[self.n()..]
+            }
+        }
+    }
+
+    /// `step_begin` up to the momentum terms: locks, measurement, residuals and estimates,
+    /// control law and faults, and the measurements the residual generators use.
+    pub(crate) fn step_measure(&mut self) -> Result<StepState, SimError> {
         let n = self.n();
-        let h = self.cfg.dt;
-        let every = self.cfg.record_every;
         let mut v_cmd = [0.0; MAX_JOINTS];
         let mut v_app = [0.0; MAX_JOINTS];
         let mut tau_cmd = [0.0; MAX_JOINTS];
@@ -704,19 +742,36 @@ impl Simulation {
                 self.y_res[i] = self.y_hat[i];
             }
         }
+        Ok(StepState {
+            t,
+            tau_cmd,
+            tau,
+            locked,
+            v_cmd,
+            v_app,
+            r_l,
+            bank_due: false,
+            det: false,
+            iso: false,
+        })
+    }
+
+    /// `step_begin` from the momentum terms on (computed into `self.momentum` for the
+    /// measurements of `step_measure`): the momentum residual, the bank residuals, the
+    /// decision, the record (or peaks) and the linear observer's update.
+    pub(crate) fn step_decide(&mut self, st: &mut StepState, rec: &mut Record) {
+        let n = self.n();
+        let h = self.cfg.dt;
+        let every = self.cfg.record_every;
+        let t = st.t;
+        let (v_cmd, v_app, r_l, locked) = (st.v_cmd, st.v_app, st.r_l, st.locked);
+        let res_model = &self.cfg.residuals.model;
         if let Some(m) = &mut self.momentum {
             let qd_src: &[f64] = match self.cfg.residuals.velocity_source {
                 VelocitySource::LinearObserver => self.qd_hat.as_slice(),
                 VelocitySource::NonlinearObserver => &self.nlo.as_ref().expect("validated").x[n..],
             };
-            m.update(
-                res_model,
-                &mut self.res_data,
-                &self.y_res,
-                qd_src,
-                &tau_cmd[..n],
-                h,
-            );
+            m.advance(res_model, qd_src, &st.tau_cmd[..n], h);
         }
         // bank residuals: observer j's output error on its slowly corrected joint j
         let bank_period = self.bank_period();
@@ -779,15 +834,7 @@ impl Simulation {
         }
         // 7. observer updates with the clipped command and y held over the step
         self.obs.update(self.z.as_mut_slice(), &v_cmd[..n], &self.y);
-        Ok(StepState {
-            t,
-            tau_cmd,
-            tau,
-            locked,
-            bank_due,
-            det,
-            iso,
-        })
+        (st.bank_due, st.det, st.iso) = (bank_due, det, iso);
     }
 
     /// The nonlinear observer and (when due) the bank, each one dynamics evaluation.
