@@ -72,43 +72,36 @@ fn run_lanes_n<const N: usize>(
     let mut recs: [Record; LANES] = Default::default();
     let mut results: [Option<Result<(), SimError>>; LANES] = Default::default();
     let steps = sims[0].steps_to(t_end);
+    let mut states: [StepState; LANES] = Default::default();
     for k in 0..steps {
         // what a lone run would still take after this step
         let left = steps - k - 1;
-        let mut states: [Option<StepState>; LANES] = Default::default();
         for l in 0..LANES {
-            match sims[l].step_measure() {
-                Ok(st) => states[l] = Some(st),
-                Err(e) => results[l] = Some(Err(e)),
+            if let Err(e) = sims[l].step_measure(&mut states[l]) {
+                results[l] = Some(Err(e));
             }
         }
         // the momentum terms in lanes when every run measured, else each alone
         if results.iter().all(Option::is_none) {
             momentum_terms_step::<N>(sims, &res_km, &mut data);
         } else {
-            for l in (0..LANES).filter(|&l| states[l].is_some()) {
+            for l in (0..LANES).filter(|&l| results[l].is_none()) {
                 sims[l].momentum_terms();
             }
         }
-        for l in 0..LANES {
-            if let Some(st) = &mut states[l] {
-                sims[l].step_decide(st, &mut recs[l]);
-            }
+        for l in (0..LANES).filter(|&l| results[l].is_none()) {
+            sims[l].step_decide(&mut states[l], &mut recs[l]);
         }
         let stage = if results.iter().any(Option::is_some) {
             Some(Stage::Nlo)
         } else {
-            let st = states
-                .each_ref()
-                .map(|s| s.as_ref().expect("every lane began"));
-            lanes_step::<N>(sims, &st, &plant_km, &res_km, &mut data).err()
+            lanes_step::<N>(sims, &states.each_ref(), &plant_km, &res_km, &mut data).err()
         };
         let stage = match stage {
             Some(stage) => stage,
             None => {
                 for l in 0..LANES {
-                    let st = states[l].as_ref().expect("every lane began");
-                    if let Err(e) = sims[l].step_end(st) {
+                    if let Err(e) = sims[l].step_end(&states[l]) {
                         results[l] = Some(Err(e));
                     }
                 }
@@ -121,8 +114,7 @@ fn run_lanes_n<const N: usize>(
         // finish this step and the run of every simulation still going, each alone
         for l in 0..LANES {
             if results[l].is_none() {
-                let st = states[l].as_ref().expect("a lane without error began");
-                results[l] = Some(finish_alone(sims[l], st, stage, left));
+                results[l] = Some(finish_alone(sims[l], &states[l], stage, left));
             }
         }
         return results.map(|r| r.expect("every lane finished"));

@@ -110,7 +110,9 @@ pub struct Record {
     pub locked: Vec<f64>,
 }
 
-/// What the first part of a step leaves for the rest of it.
+/// What the first part of a step leaves for the rest of it (filled in place: moving it
+/// costs a `memcpy` per step).
+#[derive(Default)]
 pub(crate) struct StepState {
     pub t: f64,
     /// Joint torque the residual generators assume (from the commanded voltage).
@@ -598,8 +600,9 @@ impl Simulation {
         }
         rec.t.reserve(cap);
         let mut reason = StopReason::EndTime;
+        let mut st = StepState::default();
         for _ in 0..steps {
-            let st = self.step_begin(&mut rec)?;
+            self.step_begin(&mut st, &mut rec)?;
             self.step_observers(&st)?;
             self.step_plant(&st)?;
             self.step_end(&st)?;
@@ -624,11 +627,15 @@ impl Simulation {
     /// One step's first part: locks, measurement, residuals and estimates, control law and
     /// faults, momentum, decision, record (or peaks), linear observer update. What the rest of
     /// the step needs is returned.
-    pub(crate) fn step_begin(&mut self, rec: &mut Record) -> Result<StepState, SimError> {
-        let mut st = self.step_measure()?;
+    pub(crate) fn step_begin(
+        &mut self,
+        st: &mut StepState,
+        rec: &mut Record,
+    ) -> Result<(), SimError> {
+        self.step_measure(st)?;
         self.momentum_terms();
-        self.step_decide(&mut st, rec);
-        Ok(st)
+        self.step_decide(st, rec);
+        Ok(())
     }
 
     /// The momentum residual's terms at the measurements of `step_measure` (if it runs).
@@ -660,21 +667,24 @@ impl Simulation {
 
     /// `step_begin` up to the momentum terms: locks, measurement, residuals and estimates,
     /// control law and faults, and the measurements the residual generators use.
-    pub(crate) fn step_measure(&mut self) -> Result<StepState, SimError> {
+    pub(crate) fn step_measure(&mut self, st: &mut StepState) -> Result<(), SimError> {
         let n = self.n();
-        let mut v_cmd = [0.0; MAX_JOINTS];
-        let mut v_app = [0.0; MAX_JOINTS];
-        let mut tau_cmd = [0.0; MAX_JOINTS];
-        let mut tau = [0.0; MAX_JOINTS];
-        let mut r_l = [0.0; MAX_JOINTS];
-        let mut locked = [false; MAX_JOINTS];
+        let StepState {
+            v_cmd,
+            v_app,
+            tau_cmd,
+            tau,
+            r_l,
+            locked,
+            ..
+        } = st;
+        locked.fill(false);
         let t = self.t;
         // 1. locks active now (faults and brakes)
         locked[..n].copy_from_slice(&self.brakes);
         faults::jammed(&self.cfg.faults, t, &mut locked[..n]);
         if locked[..n] != self.locked_prev[..] {
-            let now = locked;
-            self.apply_locks(&now[..n])?;
+            self.apply_locks(&locked[..n])?;
         }
         // 2. measurement
         for i in 0..n {
@@ -742,18 +752,8 @@ impl Simulation {
                 self.y_res[i] = self.y_hat[i];
             }
         }
-        Ok(StepState {
-            t,
-            tau_cmd,
-            tau,
-            locked,
-            v_cmd,
-            v_app,
-            r_l,
-            bank_due: false,
-            det: false,
-            iso: false,
-        })
+        (st.t, st.bank_due, st.det, st.iso) = (t, false, false, false);
+        Ok(())
     }
 
     /// `step_begin` from the momentum terms on (computed into `self.momentum` for the
