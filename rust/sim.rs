@@ -83,6 +83,40 @@ pub struct SimConfig {
     pub record_every: usize,
 }
 
+/// Ask the kernel to map the spare capacity of `buf` now, in one call, instead of page by page
+/// on first write (a 5 s run at 0.1 ms records about 16 MB: 4,000 page faults otherwise).
+/// Linux 5.14 and later; elsewhere, or if refused, the pages fault in as usual.
+fn prefault(buf: &mut Vec<f64>) {
+    #[cfg(target_os = "linux")]
+    {
+        const POPULATE_MIN: usize = 1 << 20;
+        let spare = buf.spare_capacity_mut();
+        let bytes = std::mem::size_of_val(spare);
+        if bytes < POPULATE_MIN {
+            return;
+        }
+        // SAFETY: sysconf has no preconditions.
+        let page = unsafe { libc::sysconf(libc::_SC_PAGESIZE) }.max(4096) as usize;
+        let start = spare.as_mut_ptr() as usize;
+        let first = start.div_ceil(page) * page;
+        let last = (start + bytes) / page * page;
+        if last > first {
+            // SAFETY: [first, last) lies inside the allocation of `buf` (its spare capacity,
+            // rounded inwards to whole pages); MADV_POPULATE_WRITE only maps those pages (their
+            // contents, uninitialized capacity, are not read), and a failure changes nothing.
+            unsafe {
+                libc::madvise(
+                    first as *mut libc::c_void,
+                    last - first,
+                    libc::MADV_POPULATE_WRITE,
+                );
+            }
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = buf;
+}
+
 /// Why a run stopped.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum StopReason {
@@ -597,8 +631,10 @@ impl Simulation {
             &mut rec.locked,
         ] {
             buf.reserve(cap * n);
+            prefault(buf);
         }
         rec.t.reserve(cap);
+        prefault(&mut rec.t);
         let mut reason = StopReason::EndTime;
         let mut st = StepState::default();
         for _ in 0..steps {
