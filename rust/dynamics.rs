@@ -1047,6 +1047,23 @@ mod tests {
                 }
             }
         }
+        // the momentum residual's terms, bit for bit (zeros' signs included)
+        let z = [F64x4::default(); 5];
+        let (mut p, mut ct, mut g) = (z, z, z);
+        momentum_terms_lanes(&km, &mut dl, &q, &qd, &mut p, &mut ct, &mut g);
+        for l in 0..LANES {
+            let m = &models[l];
+            let mut d = Data::new(m);
+            let pick = |v: &[F64x4; 5]| -> [f64; 5] { std::array::from_fn(|i| v[i].0[l]) };
+            let (mut ps, mut cs, mut gs) = ([0.0; 5], [0.0; 5], [0.0; 5]);
+            momentum_terms(m, &mut d, &pick(&q), &pick(&qd), &mut ps, &mut cs, &mut gs);
+            let bits = |v: [f64; 5]| v.map(f64::to_bits);
+            assert_eq!(bits(pick(&p)), bits(ps), "lane {l}, momentum");
+            assert_eq!(bits(pick(&ct)), bits(cs), "lane {l}, Cᵀq̇");
+            assert_eq!(bits(pick(&g)), bits(gs), "lane {l}, gravity");
+            assert!(ps.iter().chain(&cs).chain(&gs).all(|x| x.is_finite()));
+            assert!(cs.iter().any(|&x| x != 0.0), "Cᵀq̇ exercised");
+        }
     }
 
     /// Rotations near a known angle (the later RK4 stages) match `sin_cos` of the angle.

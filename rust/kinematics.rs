@@ -29,7 +29,8 @@ pub fn transform_sc(sa: f64, ca: f64, d: f64, theta: f64, r: f64) -> (Matrix3<f6
 /// When the twist α is a multiple of 90° (`Twist`), the products with Rot_x(α) are
 /// permutations and sign changes, written out: for paper5 (α = 0°, 90°, 0°, 0°, 90°) this
 /// halves the work of the rotations. They give the same numbers as the general products with
-/// the exact cosine and sine (which the model stores for such angles), up to the sign of a zero.
+/// the exact cosine and sine (which the model stores for such angles), up to the sign of a zero
+/// (for finite inputs).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MdhRotation<T = f64> {
     pub ct: T,

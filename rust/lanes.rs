@@ -112,8 +112,8 @@ const SIN_COS_REDUCED_MAX: f64 = 1e5;
 /// fdlibm's method: x = k π/2 + r with |r| ≤ π/4 (Cody-Waite reduction with π/2 in three
 /// parts, k by the 1.5·2⁵² rounding trick), its minimax polynomials for sin r and cos r on
 /// [−π/4, π/4], and the quadrant k mod 4 by selects. Within 2 ulp of the correctly rounded
-/// value for |x| ≤ 1e5 (tested against the C library); beyond, and for non-finite x, the C
-/// library's result (lane by lane).
+/// value for |x| ≤ 1e5 (tested against the C library); beyond, and for ±∞, the C library's
+/// result (lane by lane); NaN for NaN.
 #[inline(always)]
 pub fn sin_cos<T: Real>(x: T) -> (T, T) {
     const INV_PIO2: f64 = 6.36619772367581382433e-01;

@@ -3,8 +3,8 @@
 //! A campaign's runs share the robot, the step and the residual set; they differ in faults,
 //! seeds and parameter errors. `run_lanes` steps four of them in lockstep: the per-step logic
 //! (sensors, control law, faults, residuals, decision) runs for each simulation as in
-//! `Simulation::run`, and the dynamics evaluations of the nonlinear observer, the bank and the
-//! plant's RK4 run in the lanes of `F64x4`. Lane l performs the IEEE operations the scalar
+//! `Simulation::run`, and the dynamics of the momentum residual, the nonlinear observer, the
+//! bank and the plant's RK4 run in the lanes of `F64x4`. Lane l performs the IEEE operations the scalar
 //! kernel performs for simulation l, so every simulation ends bit for bit where
 //! `Simulation::run` would have taken it (tested). Whatever cannot be stepped in lanes (an
 //! error in one simulation, simulations that differ in step or residual set) continues on
@@ -15,6 +15,7 @@ use crate::dynamics::{
 };
 use crate::kernel::head_mut;
 use crate::lanes::{F64x4, LANES};
+use crate::model::Model;
 use crate::observer::NonlinearObserver;
 use crate::plant;
 use crate::sim::{Record, SimError, Simulation, StepState};
@@ -33,10 +34,25 @@ pub fn compatible(sims: &[&mut Simulation], t_end: f64) -> bool {
             && s.steps_to(t_end) == a.steps_to(t_end)
             && s.nlo.is_some() == a.nlo.is_some()
             && s.momentum.is_some() == a.momentum.is_some()
+            && same_twists(s.model(), a.model())
+            && same_twists(&s.cfg.residuals.model, &a.cfg.residuals.model)
             && s.bank.len() == a.bank.len()
             && s.bank_period() == a.bank_period()
             && s.peaks.is_some()
     })
+}
+
+/// The same joint twists (`Twist`): the lanes then take the same written-out rotation
+/// products as each model alone (with different twists the lanes would take the general ones,
+/// whose zeros can differ in sign).
+fn same_twists(a: &Model, b: &Model) -> bool {
+    let (ka, kb) = (a.kernel(), b.kernel());
+    ka.n() == kb.n()
+        && ka
+            .joints
+            .iter()
+            .zip(&kb.joints)
+            .all(|(x, y)| x.twist == y.twist)
 }
 
 /// Run four simulations that keep peaks (`Simulation::peaks`) to `t_end`, without stopping on
@@ -364,6 +380,10 @@ mod tests {
             assert_eq!(
                 format!("{:?}", a[l].nlo.as_ref().map(|o| &o.x)),
                 format!("{:?}", b[l].nlo.as_ref().map(|o| &o.x))
+            );
+            assert_eq!(
+                format!("{:?}", a[l].momentum),
+                format!("{:?}", b[l].momentum)
             );
             assert_eq!(
                 format!("{:?}", a[l].bank.iter().map(|o| &o.x).collect::<Vec<_>>()),

@@ -251,7 +251,8 @@ mod tests {
 
     #[test]
     fn packed_linear_observer_matches_the_matrix_products() {
-        let (n, nz) = (5, 10);
+        // nz ≠ 2n, so that rows and columns of the wrong length would show
+        let (n, nz) = (5, 7);
         let m = |r, c, k: usize| {
             DMatrix::from_fn(r, c, |i, j| {
                 (((i * 7 + j * 3 + k) % 11) as f64 - 5.0) * 0.013

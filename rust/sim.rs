@@ -265,6 +265,8 @@ pub fn plastic_stop(
 /// A closed-loop simulation: configuration plus the complete state.
 #[derive(Clone, Debug)]
 pub struct Simulation {
+    /// The configuration. Change the controller, observer and decision with `reconfigure`,
+    /// which also rebuilds what is derived from them (`obs`).
     pub cfg: SimConfig,
     /// `cfg.observer` packed for the per-step products.
     obs: PackedLinearObserver,
@@ -662,7 +664,7 @@ impl Simulation {
 
     /// One step's first part: locks, measurement, residuals and estimates, control law and
     /// faults, momentum, decision, record (or peaks), linear observer update. What the rest of
-    /// the step needs is returned.
+    /// the step needs is written to `st`.
     pub(crate) fn step_begin(
         &mut self,
         st: &mut StepState,
@@ -800,7 +802,7 @@ impl Simulation {
         let h = self.cfg.dt;
         let every = self.cfg.record_every;
         let t = st.t;
-        let (v_cmd, v_app, r_l, locked) = (st.v_cmd, st.v_app, st.r_l, st.locked);
+        let (v_cmd, v_app, r_l, locked) = (&st.v_cmd, &st.v_app, &st.r_l, &st.locked);
         let res_model = &self.cfg.residuals.model;
         if let Some(m) = &mut self.momentum {
             let qd_src: &[f64] = match self.cfg.residuals.velocity_source {
