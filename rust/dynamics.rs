@@ -357,7 +357,31 @@ fn rnea_at_rotations<T: Real, const N: usize>(
     let mut w_prev = Vector3::zeros();
     let mut dw_prev = Vector3::zeros();
     let mut a_prev = km.gravity * T::splat(-gravity_scale);
-    for i in 0..N {
+    let qdd0 = match qdd {
+        Some(qdd) => qdd[0],
+        None => T::zero(),
+    };
+    if N > 0 {
+        // the first link, on the fixed base: ω = q̇ z, ω̇ = q̈ z, a = Rᵀ a_base, written out
+        // (the general step computes the same numbers from zero vectors, up to zeros' signs)
+        let (r, j) = (&data.rot[0], &js[0]);
+        let (wz, dz, c, m) = (qd[0], qdd0, j.com, &j.inertia);
+        let w = Vector3::new(T::zero(), T::zero(), wz);
+        let dw = Vector3::new(T::zero(), T::zero(), dz);
+        let a = r.tr_mul(&a_prev);
+        // z × v scaled: (ω z) × v = ω (−v_y, v_x, 0)
+        let zc = z_cross(&c);
+        let w_c = zc * wz;
+        let ac = a + zc * dz + z_cross(&w_c) * wz;
+        data.force[0] = ac * j.mass;
+        let i_z = Vector3::new(m[(0, 2)], m[(1, 2)], m[(2, 2)]);
+        let iw = i_z * wz;
+        data.moment[0] = i_z * dz + z_cross(&iw) * wz;
+        w_prev = w;
+        dw_prev = dw;
+        a_prev = a;
+    }
+    for i in 1..N {
         let r = data.rot[i];
         let j = &js[i];
         let p = j.origin;
