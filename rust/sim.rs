@@ -117,6 +117,20 @@ fn prefault(buf: &mut Vec<f64>) {
     let _ = buf;
 }
 
+/// The velocity estimate `src` names: the linear observer's, or the nonlinear observer's (of
+/// `n` joints). A function of the fields, so that callers can hold other fields mutably.
+fn velocity_from<'a>(
+    src: VelocitySource,
+    qd_hat: &'a DVector<f64>,
+    nlo: &'a Option<NonlinearObserver>,
+    n: usize,
+) -> &'a [f64] {
+    match src {
+        VelocitySource::LinearObserver => qd_hat.as_slice(),
+        VelocitySource::NonlinearObserver => &nlo.as_ref().expect("validated").x[n..],
+    }
+}
+
 /// Why a run stopped.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum StopReason {
@@ -680,10 +694,8 @@ impl Simulation {
     pub(crate) fn momentum_terms(&mut self) {
         if let Some(m) = &mut self.momentum {
             let n = self.plant.n();
-            let qd_src: &[f64] = match self.cfg.residuals.velocity_source {
-                VelocitySource::LinearObserver => self.qd_hat.as_slice(),
-                VelocitySource::NonlinearObserver => &self.nlo.as_ref().expect("validated").x[n..],
-            };
+            let src = self.cfg.residuals.velocity_source;
+            let qd_src = velocity_from(src, &self.qd_hat, &self.nlo, n);
             m.compute_terms(
                 &self.cfg.residuals.model,
                 &mut self.res_data,
@@ -695,12 +707,8 @@ impl Simulation {
 
     /// The velocity the momentum residual uses (`ResidualConfig::velocity_source`).
     pub(crate) fn momentum_velocity(&self) -> &[f64] {
-        match self.cfg.residuals.velocity_source {
-            VelocitySource::LinearObserver => self.qd_hat.as_slice(),
-            VelocitySource::NonlinearObserver => {
-                &self.nlo.as_ref().expect("validated").x[self.n()..]
-            }
-        }
+        let src = self.cfg.residuals.velocity_source;
+        velocity_from(src, &self.qd_hat, &self.nlo, self.n())
     }
 
     /// `step_begin` up to the momentum terms: locks, measurement, residuals and estimates,
@@ -805,10 +813,8 @@ impl Simulation {
         let (v_cmd, v_app, r_l, locked) = (&st.v_cmd, &st.v_app, &st.r_l, &st.locked);
         let res_model = &self.cfg.residuals.model;
         if let Some(m) = &mut self.momentum {
-            let qd_src: &[f64] = match self.cfg.residuals.velocity_source {
-                VelocitySource::LinearObserver => self.qd_hat.as_slice(),
-                VelocitySource::NonlinearObserver => &self.nlo.as_ref().expect("validated").x[n..],
-            };
+            let src = self.cfg.residuals.velocity_source;
+            let qd_src = velocity_from(src, &self.qd_hat, &self.nlo, n);
             m.advance(res_model, qd_src, &st.tau_cmd[..n], h);
         }
         // bank residuals: observer j's output error on its slowly corrected joint j
