@@ -44,14 +44,8 @@ pub trait Real:
     fn gt(self, o: Self) -> Self::Mask;
     /// In the lanes of `mask`, replace (s, c) by the sine and cosine of `angle`.
     fn sin_cos_where(mask: Self::Mask, angle: Self, s: &mut Self, c: &mut Self);
-    /// Lane-wise map of a scalar function of four arguments to a pair.
-    fn map4(
-        a: Self,
-        b: Self,
-        c: Self,
-        d: Self,
-        f: impl Fn(f64, f64, f64, f64) -> (f64, f64),
-    ) -> (Self, Self);
+    /// Lane-wise map of a scalar function to a pair.
+    fn map2(self, f: impl Fn(f64) -> (f64, f64)) -> (Self, Self);
 }
 
 impl Real for f64 {
@@ -91,14 +85,8 @@ impl Real for f64 {
         }
     }
     #[inline(always)]
-    fn map4(
-        a: Self,
-        b: Self,
-        c: Self,
-        d: Self,
-        f: impl Fn(f64, f64, f64, f64) -> (f64, f64),
-    ) -> (Self, Self) {
-        f(a, b, c, d)
+    fn map2(self, f: impl Fn(f64) -> (f64, f64)) -> (Self, Self) {
+        f(self)
     }
 }
 
@@ -171,7 +159,7 @@ pub fn sin_cos<T: Real>(x: T) -> (T, T) {
     let (mut s, mut co) = (s, co);
     let far = x.abs_gt(SIN_COS_REDUCED_MAX);
     if T::any(far) {
-        let (ls, lc) = T::map4(x, x, x, x, |a, _, _, _| a.sin_cos());
+        let (ls, lc) = x.map2(f64::sin_cos);
         s = T::select(far, ls, s);
         co = T::select(far, lc, co);
     }
@@ -274,16 +262,10 @@ impl Real for F64x4 {
         ))
     }
     #[inline(always)]
-    fn map4(
-        a: Self,
-        b: Self,
-        c: Self,
-        d: Self,
-        f: impl Fn(f64, f64, f64, f64) -> (f64, f64),
-    ) -> (Self, Self) {
+    fn map2(self, f: impl Fn(f64) -> (f64, f64)) -> (Self, Self) {
         let (mut x, mut y) = ([0.0; LANES], [0.0; LANES]);
         for i in 0..LANES {
-            (x[i], y[i]) = f(a.0[i], b.0[i], c.0[i], d.0[i]);
+            (x[i], y[i]) = f(self.0[i]);
         }
         (F64x4(x), F64x4(y))
     }
