@@ -44,22 +44,8 @@ impl MomentumResidual {
         self.r.iter_mut().for_each(|x| *x = 0.0);
     }
 
-    /// Update at position `q` and velocity estimate `qd`, with the torque `torque` that is
-    /// about to be held over the next step of `h`.
-    pub fn update(
-        &mut self,
-        model: &Model,
-        data: &mut Data,
-        q: &[f64],
-        qd: &[f64],
-        torque: &[f64],
-        h: f64,
-    ) {
-        self.compute_terms(model, data, q, qd);
-        self.advance(model, qd, torque, h);
-    }
-
-    /// The first half of `update`: p, Cᵀq̇ and g at (q, q̇).
+    /// The first half of a step's update: p, Cᵀq̇ and g at position `q` and velocity estimate
+    /// `qd`.
     pub fn compute_terms(&mut self, model: &Model, data: &mut Data, q: &[f64], qd: &[f64]) {
         momentum_terms(model, data, q, qd, &mut self.p, &mut self.ct, &mut self.g);
     }
@@ -69,7 +55,8 @@ impl MomentumResidual {
         (&mut self.p, &mut self.ct, &mut self.g)
     }
 
-    /// The second half of `update`, with the terms in place.
+    /// The second half, with the terms in place: the residual, and β for the torque `torque`
+    /// that is about to be held over the next step of `h`.
     pub fn advance(&mut self, model: &Model, qd: &[f64], torque: &[f64], h: f64) {
         let n = model.n();
         if !self.started {

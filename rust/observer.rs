@@ -59,34 +59,6 @@ impl LinearObserver {
         }
         Ok(())
     }
-
-    /// ŷ (n) and velocity estimate (n) from the observer state `z`.
-    pub fn outputs(&self, z: &DVector<f64>, y_hat: &mut DVector<f64>, qd_hat: &mut DVector<f64>) {
-        y_hat.gemv(1.0, &self.c, z, 0.0);
-        *y_hat += &self.q_e;
-        qd_hat.gemv(1.0, &self.d, z, 0.0);
-    }
-
-    /// One update with the input `v` and measurement `y` held over the step. `dv`, `dy` and
-    /// `tmp` are scratch of lengths n, n and nz.
-    pub fn update(
-        &self,
-        z: &mut DVector<f64>,
-        v: &[f64],
-        y: &[f64],
-        dv: &mut DVector<f64>,
-        dy: &mut DVector<f64>,
-        tmp: &mut DVector<f64>,
-    ) {
-        for i in 0..v.len() {
-            dv[i] = v[i] - self.v_e[i];
-            dy[i] = y[i] - self.q_e[i];
-        }
-        tmp.gemv(1.0, &self.phi, z, 0.0);
-        tmp.gemv(1.0, &self.gamma_v, dv, 1.0);
-        tmp.gemv(1.0, &self.gamma_y, dy, 1.0);
-        z.copy_from(tmp);
-    }
 }
 
 /// `LinearObserver` packed for the per-step products, row by row:
@@ -271,13 +243,16 @@ mod tests {
         let mut z = DVector::from_fn(nz, |i, _| (i as f64 * 0.37).sin());
         let mut zp: Vec<f64> = z.iter().copied().collect();
         let (v, y) = ([0.3, -1.0, 2.0, 0.1, 0.0], [0.5, 0.4, -0.3, 0.2, 0.1]);
-        let (mut dv, mut dy, mut tmp) = (DVector::zeros(n), DVector::zeros(n), DVector::zeros(nz));
+        let (dv, dy) = (
+            DVector::from_fn(n, |i, _| v[i]) - &o.v_e,
+            DVector::from_fn(n, |i, _| y[i]) - &o.q_e,
+        );
+        // the defining equations, with nalgebra's products
         for _ in 0..3 {
-            o.update(&mut z, &v, &y, &mut dv, &mut dy, &mut tmp);
+            z = &o.phi * &z + &o.gamma_v * &dv + &o.gamma_y * &dy;
             p.update(&mut zp, &v, &y);
         }
-        let (mut yh, mut qh) = (DVector::zeros(n), DVector::zeros(n));
-        o.outputs(&z, &mut yh, &mut qh);
+        let (yh, qh) = (&o.q_e + &o.c * &z, &o.d * &z);
         let (mut yp, mut qp) = (vec![0.0; n], vec![0.0; n]);
         p.outputs(&zp, &mut yp, &mut qp);
         for i in 0..nz {
