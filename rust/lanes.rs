@@ -104,7 +104,7 @@ const SIN_COS_REDUCED_MAX: f64 = 1e5;
 /// result (lane by lane); NaN for NaN.
 #[inline(always)]
 pub fn sin_cos<T: Real>(x: T) -> (T, T) {
-    const INV_PIO2: f64 = 6.36619772367581382433e-01;
+    const INV_PIO2: f64 = std::f64::consts::FRAC_2_PI; // fdlibm's invpio2, the same double
     const PIO2_1: f64 = 1.57079632673412561417e+00; // first 33 bits of π/2
     const PIO2_2: f64 = 6.07710050630396597660e-11; // second 33 bits
     const PIO2_2T: f64 = 2.02226624879595063154e-21; // π/2 − PIO2_1 − PIO2_2
