@@ -25,6 +25,7 @@
 //! computes four independent states at once, lane for lane what the scalar kernel computes
 //! (campaigns run their simulations four in lockstep).
 
+use crate::customized;
 use crate::kernel::{head, head_mut};
 use crate::kinematics::{world_frames, MdhRotation, Twist};
 use crate::lanes::{sin_cos, F64x4, Real, LANES};
@@ -64,6 +65,9 @@ pub struct KernelJoint<T> {
 pub struct KernelModel<T> {
     pub joints: Vec<KernelJoint<T>>,
     pub gravity: Vector3<T>,
+    /// The parameter expressions of the customized model, when the model has its structure
+    /// (see `customized`): the forward dynamics then runs it instead of the general kernels.
+    pub customized: Option<[T; customized::K]>,
 }
 
 impl KernelModel<f64> {
@@ -89,10 +93,13 @@ impl KernelModel<f64> {
                 }
             })
             .collect();
-        KernelModel {
+        let mut km = KernelModel {
             joints,
             gravity: model.gravity,
-        }
+            customized: None,
+        };
+        km.customized = customized::hoisted(&km);
+        km
     }
 }
 
@@ -147,14 +154,19 @@ impl<T: Real> KernelModel<T> {
                 }
             })
             .collect();
+        // lane by lane what each lane's model computes once (the same IEEE operations)
+        let customized = models.iter().all(|m| m.customized.is_some()).then(|| {
+            std::array::from_fn(|k| lane(models.map(|m| m.customized.expect("checked")[k])))
+        });
         KernelModel {
             joints,
             gravity: v3(&|m| m.gravity),
+            customized,
         }
     }
 
     #[inline(always)]
-    fn joints<const N: usize>(&self) -> &[KernelJoint<T>; N] {
+    pub(crate) fn joints<const N: usize>(&self) -> &[KernelJoint<T>; N] {
         self.joints
             .as_slice()
             .try_into()
@@ -254,7 +266,7 @@ impl<T: Real> Data<T> {
     }
 
     #[inline(always)]
-    fn set_rotation(&mut self, i: usize, j: &KernelJoint<T>, st: T, ct: T) {
+    pub(crate) fn set_rotation(&mut self, i: usize, j: &KernelJoint<T>, st: T, ct: T) {
         self.rot[i] = MdhRotation {
             ct,
             st,
@@ -346,7 +358,7 @@ multiversion!(fn rnea_mv<const N>(
 
 /// `rnea` with the rotations of `data` already at q; `qdd` None means q̈ = 0.
 #[inline(always)]
-fn rnea_at_rotations<T: Real, const N: usize>(
+pub(crate) fn rnea_at_rotations<T: Real, const N: usize>(
     km: &KernelModel<T>,
     data: &mut Data<T>,
     qd: &[T; N],
@@ -439,7 +451,10 @@ multiversion!(fn crba_mv<const N>(model: &Model, data: &mut Data, q: &[f64; N]) 
 
 /// `crba` with the rotations of `data` already at q.
 #[inline(always)]
-fn crba_at_rotations<T: Real, const N: usize>(js: &[KernelJoint<T>; N], data: &mut Data<T>) {
+pub(crate) fn crba_at_rotations<T: Real, const N: usize>(
+    js: &[KernelJoint<T>; N],
+    data: &mut Data<T>,
+) {
     for i in 0..N {
         data.cmass[i] = js[i].mass;
         data.cfirst[i] = js[i].first_moment;
@@ -574,8 +589,14 @@ fn forward_dynamics_at_rotations<T: Real, const N: usize>(
     qdd: &mut [T; N],
 ) -> Result<(), SingularMassMatrix> {
     let js = km.joints::<N>();
-    rnea_at_rotations(km, data, qd, None, 1.0);
-    crba_at_rotations(js, data);
+    let done = match &km.customized {
+        Some(k) => customized::bias_and_mass(k, data, qd),
+        None => false,
+    };
+    if !done {
+        rnea_at_rotations(km, data, qd, None, 1.0);
+        crba_at_rotations(js, data);
+    }
     for i in 0..N {
         let j = &js[i];
         data.h[(i, i)] += j.armature;

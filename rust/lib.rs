@@ -8,6 +8,7 @@
 pub mod kernel;
 
 pub mod campaign;
+pub mod customized;
 pub mod decision;
 pub mod dynamics;
 pub mod faults;

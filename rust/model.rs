@@ -324,6 +324,7 @@ impl Model {
             kernel: KernelModel {
                 joints: Vec::new(),
                 gravity: Vector3::zeros(),
+                customized: None,
             },
         };
         model.kernel = KernelModel::from_model(&model);

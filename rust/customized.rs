@@ -1,0 +1,183 @@
+//! The customized symbolic model (Khalil and Kleinfinger's "customized" Newton-Euler): the
+//! forward dynamics' bias torques and mass matrix written out for one structure of robot,
+//! without the operations on its zero parameters.
+//!
+//! The general kernels (`rnea_at_rotations`, `crba_at_rotations`) multiply by every entry of
+//! every link's centre of mass, inertia and joint origin. In a robot file most of them are
+//! exact zeros (`paper5`: 64 of its 5 x 22 kernel constants), and so are the products they
+//! enter. The generator (`trace`, test-only) runs the general kernels once on symbols, keeps
+//! the operations that do not involve a zero, sets apart those that involve parameters only
+//! (computed once per model, `hoist`), and writes the rest out as straight-line Rust
+//! (`paper5.rs`, checked in and checked current by a test).
+//!
+//! The customized model reads the parameters' values at run time: any model with the
+//! structure (joint count, twists, and zeros where the generator saw them) runs it, whatever
+//! its masses, lengths and inertias. It performs the general kernels' remaining operations in
+//! their order, so its results are theirs bit for bit (up to the sign of a zero); a test
+//! checks it on random states and models. Other robots run the general kernels.
+
+#[cfg(test)]
+mod trace;
+
+#[rustfmt::skip]
+mod paper5;
+
+use crate::dynamics::{Data, KernelModel};
+use crate::lanes::Real;
+
+/// Parameter expressions the customized model reads.
+pub const K: usize = paper5::K;
+
+/// The parameter expressions of the customized model for `km`, if `km` has its structure.
+pub fn hoisted(km: &KernelModel<f64>) -> Option<[f64; K]> {
+    paper5::matches(km).then(|| paper5::hoist(km))
+}
+
+/// Bias torques into `data.tau` and mass matrix into `data.h`, as `rnea_at_rotations` (q̈ = 0,
+/// gravity scale 1) and `crba_at_rotations` compute them, from the rotations in `data`.
+/// False (and nothing written) when `N` is not the customized structure's joint count.
+#[inline(always)]
+pub(crate) fn bias_and_mass<T: Real, const N: usize>(
+    k: &[T; K],
+    data: &mut Data<T>,
+    qd: &[T; N],
+) -> bool {
+    if N != paper5::N {
+        return false;
+    }
+    let sc: [(T, T); paper5::N] = data.sin_cos();
+    let qd: &[T; paper5::N] = qd.as_slice().try_into().expect("N is the structure's");
+    paper5::bias_and_mass(k, &sc, qd, &mut data.h, &mut data.tau);
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dynamics::{crba_at_rotations, rnea_at_rotations, MatN, VecN};
+    use crate::lanes::sin_cos;
+    use crate::model::{Model, PAPER5_TOML};
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+    use rand_distr::{Distribution, Uniform};
+
+    fn paper5() -> Model {
+        Model::from_toml_str(PAPER5_TOML, "paper5").unwrap()
+    }
+
+    /// `paper5.rs` is what the generator writes for `paper5` today (set FAULTARM_BLESS=1 to
+    /// rewrite it after a change to the general kernels or to the robot's structure).
+    #[test]
+    fn generated_model_is_current() {
+        let (source, counts) = trace::generate::<5>(paper5().kernel(), "paper5");
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/rust/customized/paper5.rs");
+        if std::env::var_os("FAULTARM_BLESS").is_some() {
+            std::fs::write(path, &source).unwrap();
+        }
+        eprintln!("customized paper5: {counts:?}");
+        assert!(
+            source == include_str!("customized/paper5.rs"),
+            "rust/customized/paper5.rs is stale: rerun with FAULTARM_BLESS=1"
+        );
+    }
+
+    /// The general kernels' bias torques and mass matrix at the rotations of `angles`.
+    fn general(km: &KernelModel<f64>, angles: &[f64; 5], qd: &[f64; 5]) -> (MatN, VecN) {
+        let mut data = Data::with_joints(5);
+        for i in 0..5 {
+            let (s, c) = sin_cos(angles[i]);
+            data.set_rotation(i, &km.joints[i], s, c);
+        }
+        rnea_at_rotations(km, &mut data, qd, None, 1.0);
+        crba_at_rotations(km.joints::<5>(), &mut data);
+        (data.h, data.tau)
+    }
+
+    fn customized(km: &KernelModel<f64>, angles: &[f64; 5], qd: &[f64; 5]) -> (MatN, VecN) {
+        let k = hoisted(km).expect("the model has the structure");
+        let sc = angles.map(sin_cos);
+        let (mut h, mut tau) = (MatN::from_element(f64::NAN), VecN::from_element(f64::NAN));
+        paper5::bias_and_mass(&k, &sc, qd, &mut h, &mut tau);
+        (h, tau)
+    }
+
+    /// Equal bit for bit, or both zeros.
+    fn same(a: f64, b: f64) -> bool {
+        a.to_bits() == b.to_bits() || (a == 0.0 && b == 0.0)
+    }
+
+    /// On random states, and on random models of paper5's structure (every nonzero constant
+    /// scaled by its own factor), the customized model computes what the general kernels
+    /// compute, bit for bit up to the sign of a zero.
+    #[test]
+    fn customized_model_computes_the_general_kernels_bit_for_bit() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let angle = Uniform::new(-7.0, 7.0).unwrap();
+        let speed = Uniform::new(-4.0, 4.0).unwrap();
+        let factor = Uniform::new(0.5, 2.0).unwrap();
+        let base = paper5().kernel().clone();
+        let mut nonzero_outputs = 0;
+        for trial in 0..200 {
+            let mut km = base.clone();
+            if trial % 2 == 1 {
+                let mut scale = |x: &mut f64| *x *= factor.sample(&mut rng);
+                for j in &mut km.joints {
+                    scale(&mut j.mass);
+                    j.origin.iter_mut().for_each(&mut scale);
+                    j.com.iter_mut().for_each(&mut scale);
+                    j.first_moment.iter_mut().for_each(&mut scale);
+                    j.inertia.iter_mut().for_each(&mut scale);
+                    j.inertia_origin.iter_mut().for_each(&mut scale);
+                }
+                km.gravity.iter_mut().for_each(&mut scale);
+            }
+            let angles: [f64; 5] = std::array::from_fn(|_| angle.sample(&mut rng));
+            let qd: [f64; 5] = std::array::from_fn(|_| speed.sample(&mut rng));
+            let (h1, t1) = general(&km, &angles, &qd);
+            let (h2, t2) = customized(&km, &angles, &qd);
+            for i in 0..5 {
+                assert!(same(t1[i], t2[i]), "tau[{i}]: {} vs {}", t1[i], t2[i]);
+                for j in 0..5 {
+                    let (a, b) = (h1[(i, j)], h2[(i, j)]);
+                    assert!(same(a, b), "h[({i}, {j})]: {a} vs {b}");
+                    nonzero_outputs += usize::from(a != 0.0);
+                }
+            }
+        }
+        // the comparison is not one of zeros
+        assert!(nonzero_outputs > 200 * 12, "{nonzero_outputs}");
+    }
+
+    /// A model that breaks the structure (a nonzero where the customized model assumes a zero,
+    /// another twist, another joint count) runs the general kernels.
+    #[test]
+    fn other_structures_run_the_general_kernels() {
+        let base = paper5().kernel().clone();
+        assert!(base.customized.is_some(), "paper5 has its own structure");
+        let mut com = base.clone();
+        com.joints[1].com[1] = 0.01;
+        assert!(hoisted(&com).is_none());
+        let mut twist = base.clone();
+        twist.joints[2].twist = crate::kinematics::Twist::General;
+        assert!(hoisted(&twist).is_none());
+        let mut short = base.clone();
+        short.joints.pop();
+        assert!(hoisted(&short).is_none());
+        let mut gravity = base.clone();
+        gravity.gravity[0] = 1.0;
+        assert!(hoisted(&gravity).is_none());
+        // a zero parameter the generator saw as nonzero is still computed right
+        let mut mass = base.clone();
+        mass.joints[4].inertia[(2, 2)] = 0.0;
+        let (angles, qd) = ([0.3, -1.0, 2.0, 0.5, 4.0], [1.0, -2.0, 0.5, 3.0, -1.5]);
+        let (h1, t1) = general(&mass, &angles, &qd);
+        let (h2, t2) = customized(&mass, &angles, &qd);
+        for i in 0..5 {
+            assert!(same(t1[i], t2[i]), "tau[{i}]: {} vs {}", t1[i], t2[i]);
+            for j in 0..5 {
+                let (a, b) = (h1[(i, j)], h2[(i, j)]);
+                assert!(same(a, b), "h[({i}, {j})]: {a} vs {b}");
+            }
+        }
+    }
+}

@@ -1,0 +1,455 @@
+//! The generator of the customized model: the general kernels run once on symbols, recording
+//! each IEEE operation they perform on a tape. Operations on known constants are folded (with
+//! the same IEEE operation), products with 0 and ±1 and sums with 0 are dropped, repeated
+//! operations are recorded once, and what depends on the model's parameters only is set
+//! apart, to be computed once per model. What remains is written out as Rust source.
+
+use crate::dynamics::{crba_at_rotations, rnea_at_rotations, Data, KernelJoint, KernelModel};
+use crate::kinematics::Twist;
+use crate::lanes::Real;
+use nalgebra::{Matrix3, Vector3};
+use num_traits::{One, Zero};
+use std::cell::RefCell;
+use std::collections::HashMap;
+use std::fmt::Write;
+use std::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
+
+/// A value of the traced computation: a constant, or the node of the tape computing it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Sym {
+    C(f64),
+    N(u32),
+}
+
+/// An operand, hashable (a constant by its bits).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+enum Arg {
+    C(u64),
+    N(u32),
+}
+
+impl From<Sym> for Arg {
+    fn from(s: Sym) -> Arg {
+        match s {
+            Sym::C(c) => Arg::C(c.to_bits()),
+            Sym::N(n) => Arg::N(n),
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+enum Op {
+    Add,
+    Sub,
+    Mul,
+    Div,
+}
+
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+enum Node {
+    /// A run-time input of the kernel (Rust expression).
+    Input(String),
+    /// A model parameter (Rust expression on `km`).
+    Param(String),
+    Bin(Op, Arg, Arg),
+    Neg(Arg),
+}
+
+#[derive(Default)]
+struct Tape {
+    nodes: Vec<Node>,
+    index: HashMap<Node, u32>,
+}
+
+thread_local! {
+    static TAPE: RefCell<Tape> = RefCell::new(Tape::default());
+    /// The parameters taken as exact zeros.
+    static ZEROS: RefCell<Vec<String>> = const { RefCell::new(Vec::new()) };
+}
+
+fn push(node: Node) -> Sym {
+    TAPE.with(|t| {
+        let mut t = t.borrow_mut();
+        if let Some(&i) = t.index.get(&node) {
+            return Sym::N(i);
+        }
+        let i = t.nodes.len() as u32;
+        t.nodes.push(node.clone());
+        t.index.insert(node, i);
+        Sym::N(i)
+    })
+}
+
+fn bin(op: Op, a: Sym, b: Sym) -> Sym {
+    use Sym::C;
+    match (op, a, b) {
+        (Op::Add, C(x), C(y)) => C(x + y),
+        (Op::Sub, C(x), C(y)) => C(x - y),
+        (Op::Mul, C(x), C(y)) => C(x * y),
+        (Op::Div, C(x), C(y)) => C(x / y),
+        // x + 0, x − 0, 0 − x: exact but for the sign of a zero
+        (Op::Add, C(z), x) | (Op::Add, x, C(z)) | (Op::Sub, x, C(z)) if z == 0.0 => x,
+        (Op::Sub, C(z), x) if z == 0.0 => -x,
+        // 0 x: 0 for finite x, but for the sign
+        (Op::Mul, C(z), _) | (Op::Mul, _, C(z)) if z == 0.0 => C(0.0),
+        (Op::Mul, C(o), x) | (Op::Mul, x, C(o)) | (Op::Div, x, C(o)) if o == 1.0 => x,
+        (Op::Mul, C(o), x) | (Op::Mul, x, C(o)) if o == -1.0 => -x,
+        (Op::Div, C(z), _) if z == 0.0 => C(0.0),
+        _ => {
+            let (a, b) = (Arg::from(a), Arg::from(b));
+            // a + b and a b are b + a and b a bit for bit: one order for both
+            let (a, b) = match op {
+                Op::Add | Op::Mul if b < a => (b, a),
+                _ => (a, b),
+            };
+            push(Node::Bin(op, a, b))
+        }
+    }
+}
+
+macro_rules! sym_op {
+    ($tr:ident, $f:ident, $tra:ident, $fa:ident, $op:expr) => {
+        impl $tr for Sym {
+            type Output = Sym;
+            fn $f(self, o: Sym) -> Sym {
+                bin($op, self, o)
+            }
+        }
+        impl $tra for Sym {
+            fn $fa(&mut self, o: Sym) {
+                *self = bin($op, *self, o);
+            }
+        }
+    };
+}
+sym_op!(Add, add, AddAssign, add_assign, Op::Add);
+sym_op!(Sub, sub, SubAssign, sub_assign, Op::Sub);
+sym_op!(Mul, mul, MulAssign, mul_assign, Op::Mul);
+sym_op!(Div, div, DivAssign, div_assign, Op::Div);
+
+impl Neg for Sym {
+    type Output = Sym;
+    fn neg(self) -> Sym {
+        match self {
+            Sym::C(c) => Sym::C(-c),
+            Sym::N(n) => {
+                // −(−x) is x
+                let inner = TAPE.with(|t| match t.borrow().nodes[n as usize] {
+                    Node::Neg(Arg::N(m)) => Some(m),
+                    _ => None,
+                });
+                match inner {
+                    Some(m) => Sym::N(m),
+                    None => push(Node::Neg(Arg::N(n))),
+                }
+            }
+        }
+    }
+}
+
+impl Zero for Sym {
+    fn zero() -> Sym {
+        Sym::C(0.0)
+    }
+    fn is_zero(&self) -> bool {
+        *self == Sym::C(0.0)
+    }
+}
+
+impl One for Sym {
+    fn one() -> Sym {
+        Sym::C(1.0)
+    }
+}
+
+impl Real for Sym {
+    type Mask = bool;
+    fn splat(x: f64) -> Sym {
+        Sym::C(x)
+    }
+    fn all_positive(self) -> bool {
+        unreachable!("the traced kernels make no decision on values")
+    }
+    fn select(_: bool, _: Sym, _: Sym) -> Sym {
+        unreachable!("the traced kernels make no decision on values")
+    }
+    fn any(_: bool) -> bool {
+        unreachable!("the traced kernels make no decision on values")
+    }
+    fn abs_gt(self, _: f64) -> bool {
+        unreachable!("the traced kernels make no decision on values")
+    }
+    fn gt(self, _: Sym) -> bool {
+        unreachable!("the traced kernels make no decision on values")
+    }
+    fn sin_cos_where(_: bool, _: Sym, _: &mut Sym, _: &mut Sym) {
+        unreachable!("the traced kernels take the rotations as inputs")
+    }
+    fn map2(self, _: impl Fn(f64) -> (f64, f64)) -> (Sym, Sym) {
+        unreachable!("the traced kernels take the rotations as inputs")
+    }
+}
+
+/// A parameter of `km` as a symbol: the constant 0 where the model has an exact zero (the
+/// customized model assumes it, and checks it before it is used), a tape node otherwise.
+fn param(value: f64, path: String) -> Sym {
+    if value == 0.0 {
+        ZEROS.with(|z| z.borrow_mut().push(path));
+        Sym::C(0.0)
+    } else {
+        push(Node::Param(path))
+    }
+}
+
+fn params_of(km: &KernelModel<f64>) -> KernelModel<Sym> {
+    let v3 =
+        |v: &Vector3<f64>, path: &str| Vector3::from_fn(|r, _| param(v[r], format!("{path}[{r}]")));
+    let m3 = |m: &Matrix3<f64>, path: &str| {
+        Matrix3::from_fn(|r, c| param(m[(r, c)], format!("{path}[({r}, {c})]")))
+    };
+    let joints = km
+        .joints
+        .iter()
+        .enumerate()
+        .map(|(i, j)| {
+            let p = |f: &str| format!("km.joints[{i}].{f}");
+            // what the traced kernels do not read is NaN, so that a use would show in the results
+            let general = j.twist == Twist::General;
+            let alpha = |v: f64, f: &str| {
+                if general {
+                    param(v, p(f))
+                } else {
+                    Sym::C(f64::NAN)
+                }
+            };
+            KernelJoint {
+                theta: Sym::C(f64::NAN),
+                sin_alpha: alpha(j.sin_alpha, "sin_alpha"),
+                cos_alpha: alpha(j.cos_alpha, "cos_alpha"),
+                twist: j.twist,
+                origin: v3(&j.origin, &p("origin")),
+                mass: param(j.mass, p("mass")),
+                com: v3(&j.com, &p("com")),
+                inertia: m3(&j.inertia, &p("inertia")),
+                first_moment: v3(&j.first_moment, &p("first_moment")),
+                inertia_origin: m3(&j.inertia_origin, &p("inertia_origin")),
+                armature: Sym::C(f64::NAN),
+                damping: Sym::C(f64::NAN),
+            }
+        })
+        .collect();
+    KernelModel {
+        joints,
+        gravity: v3(&km.gravity, "km.gravity"),
+        customized: None,
+    }
+}
+
+/// An operand as Rust source: a constant, a hoisted parameter expression `k[j]`, or a local.
+fn operand(a: Arg, hoisted: &HashMap<u32, usize>) -> String {
+    match a {
+        Arg::C(bits) => format!("T::splat({:?})", f64::from_bits(bits)),
+        Arg::N(n) => match hoisted.get(&n) {
+            Some(j) => format!("k[{j}]"),
+            None => format!("x{n}"),
+        },
+    }
+}
+
+fn expression(node: &Node, arg: impl Fn(Arg) -> String) -> String {
+    match node {
+        Node::Input(e) | Node::Param(e) => e.clone(),
+        Node::Neg(a) => format!("-{}", arg(*a)),
+        Node::Bin(op, a, b) => {
+            let o = match op {
+                Op::Add => "+",
+                Op::Sub => "-",
+                Op::Mul => "*",
+                Op::Div => "/",
+            };
+            format!("{} {o} {}", arg(*a), arg(*b))
+        }
+    }
+}
+
+fn operands(node: &Node) -> Vec<u32> {
+    let n = |a: &Arg| match a {
+        Arg::N(n) => Some(*n),
+        Arg::C(_) => None,
+    };
+    match node {
+        Node::Input(_) | Node::Param(_) => vec![],
+        Node::Neg(a) => n(a).into_iter().collect(),
+        Node::Bin(_, a, b) => n(a).into_iter().chain(n(b)).collect(),
+    }
+}
+
+/// Operation counts of a generated model: per model (hoisted) and per call.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Counts {
+    pub per_model: usize,
+    pub per_call: usize,
+    pub hoisted: usize,
+}
+
+/// Trace the forward dynamics' bias torques (`rnea_at_rotations` with q̈ = 0) and mass matrix
+/// (`crba_at_rotations`) of `km` for `N` joints, and write the customized model as Rust source.
+pub fn generate<const N: usize>(km: &KernelModel<f64>, robot: &str) -> (String, Counts) {
+    TAPE.with(|t| *t.borrow_mut() = Tape::default());
+    ZEROS.with(|z| z.borrow_mut().clear());
+    let skm = params_of(km);
+    let mut data = Data::<Sym>::with_joints(N);
+    let js = skm.joints::<N>();
+    for (i, j) in js.iter().enumerate() {
+        let st = push(Node::Input(format!("sc[{i}].0")));
+        let ct = push(Node::Input(format!("sc[{i}].1")));
+        data.set_rotation(i, j, st, ct);
+    }
+    let qd: [Sym; N] = std::array::from_fn(|i| push(Node::Input(format!("qd[{i}]"))));
+    rnea_at_rotations(&skm, &mut data, &qd, None, 1.0);
+    crba_at_rotations(js, &mut data);
+    let mut outputs = Vec::new();
+    for i in 0..N {
+        for j in 0..N {
+            outputs.push((format!("h[({i}, {j})]"), Arg::from(data.h[(i, j)])));
+        }
+    }
+    for i in 0..N {
+        outputs.push((format!("tau[{i}]"), Arg::from(data.tau[i])));
+    }
+    let nodes = TAPE.with(|t| std::mem::take(&mut t.borrow_mut().nodes));
+    let zeros = ZEROS.with(|z| std::mem::take(&mut *z.borrow_mut()));
+
+    // what depends on the inputs, and what the outputs need
+    let mut state = vec![false; nodes.len()];
+    for (i, node) in nodes.iter().enumerate() {
+        state[i] =
+            matches!(node, Node::Input(_)) || operands(node).iter().any(|&o| state[o as usize]);
+    }
+    let mut needed = vec![false; nodes.len()];
+    let mut stack: Vec<u32> = outputs
+        .iter()
+        .filter_map(|(_, a)| match a {
+            Arg::N(n) => Some(*n),
+            Arg::C(_) => None,
+        })
+        .collect();
+    while let Some(n) = stack.pop() {
+        if !std::mem::replace(&mut needed[n as usize], true) {
+            stack.extend(operands(&nodes[n as usize]));
+        }
+    }
+    // hoisted: the parameter-only values a per-call operation or an output reads
+    let mut hoisted_list = Vec::new();
+    let hoist = |n: u32, list: &mut Vec<u32>| {
+        if !state[n as usize] && !list.contains(&n) {
+            list.push(n);
+        }
+    };
+    for (i, node) in nodes.iter().enumerate() {
+        if needed[i] && state[i] {
+            for o in operands(node) {
+                hoist(o, &mut hoisted_list);
+            }
+        }
+    }
+    for (_, a) in &outputs {
+        if let Arg::N(n) = a {
+            hoist(*n, &mut hoisted_list);
+        }
+    }
+    hoisted_list.sort();
+    let hoisted: HashMap<u32, usize> = hoisted_list
+        .iter()
+        .enumerate()
+        .map(|(j, &n)| (n, j))
+        .collect();
+    let no_hoist = HashMap::new();
+
+    let mut model_code = String::new();
+    let mut call_code = String::new();
+    let mut counts = Counts {
+        per_model: 0,
+        per_call: 0,
+        hoisted: hoisted_list.len(),
+    };
+    for (i, node) in nodes.iter().enumerate() {
+        if !needed[i] {
+            continue;
+        }
+        let is_op = matches!(node, Node::Bin(..) | Node::Neg(_));
+        if state[i] {
+            let e = expression(node, |a| operand(a, &hoisted));
+            writeln!(call_code, "    let x{i} = {e};").unwrap();
+            counts.per_call += usize::from(is_op);
+        } else {
+            let e = expression(node, |a| operand(a, &no_hoist));
+            writeln!(model_code, "    let x{i} = {e};").unwrap();
+            counts.per_model += usize::from(is_op);
+        }
+    }
+    let k_list = hoisted_list
+        .iter()
+        .map(|n| format!("x{n}"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let mut assign = String::new();
+    for (target, a) in &outputs {
+        writeln!(assign, "    {target} = {};", operand(*a, &hoisted)).unwrap();
+    }
+    let mut checks = vec![format!("km.n() == {N}")];
+    for (i, j) in km.joints.iter().enumerate() {
+        checks.push(format!("km.joints[{i}].twist == Twist::{:?}", j.twist));
+    }
+    checks.extend(zeros.iter().map(|z| format!("{z} == 0.0")));
+    let checks = checks.join("\n        && ");
+    let k = hoisted_list.len();
+    let source = format!(
+        r#"//! The customized model of `{robot}`'s structure: generated, do not edit.
+//!
+//! Written by `customized::tests::generated_model_is_current` from the general kernels
+//! (`FAULTARM_BLESS=1 cargo test --release generated_model_is_current` rewrites it). It
+//! performs the operations of `rnea_at_rotations` (q̈ = 0) and `crba_at_rotations` that do
+//! not involve a zero parameter, in their order: {per_call} per call, and {per_model} once
+//! per model for the {k} parameter expressions it reads.
+
+#![allow(clippy::all, unused_parens)]
+
+use crate::dynamics::{{KernelModel, MatN, VecN}};
+use crate::kinematics::Twist;
+use crate::lanes::Real;
+
+/// Joints of the structure.
+pub const N: usize = {N};
+
+/// Parameter expressions the per-call kernel reads.
+pub const K: usize = {k};
+
+/// Whether `km` has this structure: its joint count, its twists, and zeros where the
+/// customized model assumes them.
+pub fn matches(km: &KernelModel<f64>) -> bool {{
+    {checks}
+}}
+
+/// The parameter expressions of `km` (a model for which `matches` holds).
+pub fn hoist<T: Real>(km: &KernelModel<T>) -> [T; K] {{
+{model_code}    [{k_list}]
+}}
+
+/// Bias torques C(q, q̇) q̇ + g(q) into `tau` and mass matrix H(q) into `h`, from the sines
+/// and cosines `sc` of θ + q, the velocities `qd` and the parameter expressions `k`.
+#[inline(always)]
+pub fn bias_and_mass<T: Real>(
+    k: &[T; K],
+    sc: &[(T, T); N],
+    qd: &[T; N],
+    h: &mut MatN<T>,
+    tau: &mut VecN<T>,
+) {{
+{call_code}{assign}}}
+"#,
+        per_call = counts.per_call,
+        per_model = counts.per_model,
+    );
+    (source, counts)
+}
