@@ -51,10 +51,36 @@ pub(crate) fn bias_and_mass<T: Real, const N: usize>(
     true
 }
 
+/// The generalized momentum (rotors included), Cᵀ(q, q̇) q̇ and g(q), as
+/// `momentum_terms_at_rotations` computes them, from the rotations in `data`. False (and
+/// nothing written) when `N` is not the customized structure's joint count.
+#[inline(always)]
+pub(crate) fn momentum_terms<T: Real, const N: usize>(
+    k: &[T; K],
+    data: &Data<T>,
+    qd: &[T; N],
+    p: &mut [T; N],
+    ctqd: &mut [T; N],
+    g: &mut [T; N],
+) -> bool {
+    if N != paper5::N {
+        return false;
+    }
+    let sc: [(T, T); paper5::N] = data.sin_cos();
+    fn fixed<T, const N: usize>(v: &mut [T; N]) -> &mut [T; paper5::N] {
+        v.as_mut_slice().try_into().expect("N is the structure's")
+    }
+    let qd: &[T; paper5::N] = qd.as_slice().try_into().expect("N is the structure's");
+    paper5::momentum_terms(k, &sc, qd, fixed(p), fixed(ctqd), fixed(g));
+    true
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dynamics::{crba_at_rotations, rnea_at_rotations, MatN, VecN};
+    use crate::dynamics::{
+        crba_at_rotations, momentum_terms_at_rotations, rnea_at_rotations, MatN, VecN,
+    };
     use crate::lanes::sin_cos;
     use crate::model::{Model, PAPER5_TOML};
     use rand::SeedableRng;
@@ -81,24 +107,48 @@ mod tests {
         );
     }
 
-    /// The general kernels' bias torques and mass matrix at the rotations of `angles`.
-    fn general(km: &KernelModel<f64>, angles: &[f64; 5], qd: &[f64; 5]) -> (MatN, VecN) {
+    /// What the kernels compute, in one list: H (row by row), the bias torques, then the
+    /// momentum terms p, Cᵀq̇ and g.
+    fn outputs(h: &MatN, tau: &VecN, terms: [[f64; 5]; 3]) -> Vec<f64> {
+        let h = (0..5).flat_map(|i| (0..5).map(move |j| h[(i, j)]));
+        let terms = terms.into_iter().flatten();
+        h.chain(tau.iter().take(5).copied()).chain(terms).collect()
+    }
+
+    /// The general kernels at the rotations of `angles`.
+    fn general(km: &KernelModel<f64>, angles: &[f64; 5], qd: &[f64; 5]) -> Vec<f64> {
         let mut data = Data::with_joints(5);
         for i in 0..5 {
             let (s, c) = sin_cos(angles[i]);
             data.set_rotation(i, &km.joints[i], s, c);
         }
+        let mut terms = [[0.0; 5]; 3];
+        let [p, ctqd, g] = &mut terms;
+        momentum_terms_at_rotations(km, &mut data, qd, p, ctqd, g);
         rnea_at_rotations(km, &mut data, qd, None, 1.0);
         crba_at_rotations(km.joints::<5>(), &mut data);
-        (data.h, data.tau)
+        outputs(&data.h, &data.tau, terms)
     }
 
-    fn customized(km: &KernelModel<f64>, angles: &[f64; 5], qd: &[f64; 5]) -> (MatN, VecN) {
+    fn customized(km: &KernelModel<f64>, angles: &[f64; 5], qd: &[f64; 5]) -> Vec<f64> {
         let k = hoisted(km).expect("the model has the structure");
         let sc = angles.map(sin_cos);
         let (mut h, mut tau) = (MatN::from_element(f64::NAN), VecN::from_element(f64::NAN));
         paper5::bias_and_mass(&k, &sc, qd, &mut h, &mut tau);
-        (h, tau)
+        let mut terms = [[f64::NAN; 5]; 3];
+        let [p, ctqd, g] = &mut terms;
+        paper5::momentum_terms(&k, &sc, qd, p, ctqd, g);
+        outputs(&h, &tau, terms)
+    }
+
+    /// `general` and `customized` agree, bit for bit up to the sign of a zero; the number of
+    /// nonzero outputs.
+    fn compare(km: &KernelModel<f64>, angles: &[f64; 5], qd: &[f64; 5]) -> usize {
+        let (a, b) = (general(km, angles, qd), customized(km, angles, qd));
+        for (i, (x, y)) in a.iter().zip(&b).enumerate() {
+            assert!(same(*x, *y), "output {i}: {x} vs {y} at {angles:?} {qd:?}");
+        }
+        a.iter().filter(|x| **x != 0.0).count()
     }
 
     /// Equal bit for bit, or both zeros.
@@ -107,8 +157,9 @@ mod tests {
     }
 
     /// On random states, and on random models of paper5's structure (every nonzero constant
-    /// scaled by its own factor), the customized model computes what the general kernels
-    /// compute, bit for bit up to the sign of a zero.
+    /// scaled by its own factor), the customized kernels compute what the general kernels
+    /// compute (bias torques, mass matrix, momentum terms), bit for bit up to the sign of a
+    /// zero.
     #[test]
     fn customized_model_computes_the_general_kernels_bit_for_bit() {
         let mut rng = ChaCha8Rng::seed_from_u64(7);
@@ -123,6 +174,7 @@ mod tests {
                 let mut scale = |x: &mut f64| *x *= factor.sample(&mut rng);
                 for j in &mut km.joints {
                     scale(&mut j.mass);
+                    scale(&mut j.armature);
                     j.origin.iter_mut().for_each(&mut scale);
                     j.com.iter_mut().for_each(&mut scale);
                     j.first_moment.iter_mut().for_each(&mut scale);
@@ -133,19 +185,10 @@ mod tests {
             }
             let angles: [f64; 5] = std::array::from_fn(|_| angle.sample(&mut rng));
             let qd: [f64; 5] = std::array::from_fn(|_| speed.sample(&mut rng));
-            let (h1, t1) = general(&km, &angles, &qd);
-            let (h2, t2) = customized(&km, &angles, &qd);
-            for i in 0..5 {
-                assert!(same(t1[i], t2[i]), "tau[{i}]: {} vs {}", t1[i], t2[i]);
-                for j in 0..5 {
-                    let (a, b) = (h1[(i, j)], h2[(i, j)]);
-                    assert!(same(a, b), "h[({i}, {j})]: {a} vs {b}");
-                    nonzero_outputs += usize::from(a != 0.0);
-                }
-            }
+            nonzero_outputs += compare(&km, &angles, &qd);
         }
         // the comparison is not one of zeros
-        assert!(nonzero_outputs > 200 * 12, "{nonzero_outputs}");
+        assert!(nonzero_outputs > 200 * 30, "{nonzero_outputs}");
     }
 
     /// A model that breaks the structure (a nonzero where the customized model assumes a zero,
@@ -170,14 +213,6 @@ mod tests {
         let mut mass = base.clone();
         mass.joints[4].inertia[(2, 2)] = 0.0;
         let (angles, qd) = ([0.3, -1.0, 2.0, 0.5, 4.0], [1.0, -2.0, 0.5, 3.0, -1.5]);
-        let (h1, t1) = general(&mass, &angles, &qd);
-        let (h2, t2) = customized(&mass, &angles, &qd);
-        for i in 0..5 {
-            assert!(same(t1[i], t2[i]), "tau[{i}]: {} vs {}", t1[i], t2[i]);
-            for j in 0..5 {
-                let (a, b) = (h1[(i, j)], h2[(i, j)]);
-                assert!(same(a, b), "h[({i}, {j})]: {a} vs {b}");
-            }
-        }
+        compare(&mass, &angles, &qd);
     }
 }

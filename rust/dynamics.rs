@@ -684,8 +684,27 @@ fn momentum_terms_kernel<T: Real, const N: usize>(
     ctqd: &mut [T; N],
     g: &mut [T; N],
 ) {
+    data.update_rotations(km.joints::<N>(), q);
+    let done = match &km.customized {
+        Some(k) => customized::momentum_terms(k, data, qd, p, ctqd, g),
+        None => false,
+    };
+    if !done {
+        momentum_terms_at_rotations(km, data, qd, p, ctqd, g);
+    }
+}
+
+/// `momentum_terms` with the rotations of `data` already at q.
+#[inline(always)]
+pub(crate) fn momentum_terms_at_rotations<T: Real, const N: usize>(
+    km: &KernelModel<T>,
+    data: &mut Data<T>,
+    qd: &[T; N],
+    p: &mut [T; N],
+    ctqd: &mut [T; N],
+    g: &mut [T; N],
+) {
     let js = km.joints::<N>();
-    data.update_rotations(js, q);
     // forward: velocities (omega, origin velocity in `acc`), gravity in `domega`
     let mut w_prev = Vector3::zeros();
     let mut v_prev = Vector3::zeros();

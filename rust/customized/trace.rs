@@ -4,7 +4,10 @@
 //! operations are recorded once, and what depends on the model's parameters only is set
 //! apart, to be computed once per model. What remains is written out as Rust source.
 
-use crate::dynamics::{crba_at_rotations, rnea_at_rotations, Data, KernelJoint, KernelModel};
+use crate::dynamics::{
+    crba_at_rotations, momentum_terms_at_rotations, rnea_at_rotations, Data, KernelJoint,
+    KernelModel,
+};
 use crate::kinematics::Twist;
 use crate::lanes::Real;
 use nalgebra::{Matrix3, Vector3};
@@ -233,7 +236,7 @@ fn params_of(km: &KernelModel<f64>) -> KernelModel<Sym> {
                 inertia: m3(&j.inertia, &p("inertia")),
                 first_moment: v3(&j.first_moment, &p("first_moment")),
                 inertia_origin: m3(&j.inertia_origin, &p("inertia_origin")),
-                armature: Sym::C(f64::NAN),
+                armature: param(j.armature, p("armature")),
                 damping: Sym::C(f64::NAN),
             }
         })
@@ -284,48 +287,25 @@ fn operands(node: &Node) -> Vec<u32> {
     }
 }
 
-/// Operation counts of a generated model: per model (hoisted) and per call.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Operation counts of a generated model: once per model (the parameter expressions), and
+/// per call of each kernel.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Counts {
     pub per_model: usize,
-    pub per_call: usize,
     pub hoisted: usize,
+    pub per_call: Vec<(&'static str, usize)>,
 }
 
-/// Trace the forward dynamics' bias torques (`rnea_at_rotations` with q̈ = 0) and mass matrix
-/// (`crba_at_rotations`) of `km` for `N` joints, and write the customized model as Rust source.
-pub fn generate<const N: usize>(km: &KernelModel<f64>, robot: &str) -> (String, Counts) {
-    TAPE.with(|t| *t.borrow_mut() = Tape::default());
-    ZEROS.with(|z| z.borrow_mut().clear());
-    let skm = params_of(km);
-    let mut data = Data::<Sym>::with_joints(N);
-    let js = skm.joints::<N>();
-    for (i, j) in js.iter().enumerate() {
-        let st = push(Node::Input(format!("sc[{i}].0")));
-        let ct = push(Node::Input(format!("sc[{i}].1")));
-        data.set_rotation(i, j, st, ct);
-    }
-    let qd: [Sym; N] = std::array::from_fn(|i| push(Node::Input(format!("qd[{i}]"))));
-    rnea_at_rotations(&skm, &mut data, &qd, None, 1.0);
-    crba_at_rotations(js, &mut data);
-    let mut outputs = Vec::new();
-    for i in 0..N {
-        for j in 0..N {
-            outputs.push((format!("h[({i}, {j})]"), Arg::from(data.h[(i, j)])));
-        }
-    }
-    for i in 0..N {
-        outputs.push((format!("tau[{i}]"), Arg::from(data.tau[i])));
-    }
-    let nodes = TAPE.with(|t| std::mem::take(&mut t.borrow_mut().nodes));
-    let zeros = ZEROS.with(|z| std::mem::take(&mut *z.borrow_mut()));
+/// One traced kernel: its name, documentation, output parameters and outputs.
+struct Traced {
+    name: &'static str,
+    doc: &'static str,
+    params: String,
+    outputs: Vec<(String, Arg)>,
+}
 
-    // what depends on the inputs, and what the outputs need
-    let mut state = vec![false; nodes.len()];
-    for (i, node) in nodes.iter().enumerate() {
-        state[i] =
-            matches!(node, Node::Input(_)) || operands(node).iter().any(|&o| state[o as usize]);
-    }
+/// The nodes `outputs` need, transitively.
+fn needed_by(nodes: &[Node], outputs: &[(String, Arg)]) -> Vec<bool> {
     let mut needed = vec![false; nodes.len()];
     let mut stack: Vec<u32> = outputs
         .iter()
@@ -339,23 +319,98 @@ pub fn generate<const N: usize>(km: &KernelModel<f64>, robot: &str) -> (String, 
             stack.extend(operands(&nodes[n as usize]));
         }
     }
-    // hoisted: the parameter-only values a per-call operation or an output reads
-    let mut hoisted_list = Vec::new();
-    let hoist = |n: u32, list: &mut Vec<u32>| {
-        if !state[n as usize] && !list.contains(&n) {
-            list.push(n);
+    needed
+}
+
+/// Trace the kernels the customized model replaces, on `km`'s structure for `N` joints, and
+/// write the customized model as Rust source:
+/// * `bias_and_mass`: the forward dynamics' bias torques (`rnea_at_rotations`, q̈ = 0) and
+///   mass matrix (`crba_at_rotations`);
+/// * `momentum_terms`: `momentum_terms_at_rotations`.
+pub fn generate<const N: usize>(km: &KernelModel<f64>, robot: &str) -> (String, Counts) {
+    TAPE.with(|t| *t.borrow_mut() = Tape::default());
+    ZEROS.with(|z| z.borrow_mut().clear());
+    let skm = params_of(km);
+    let js = skm.joints::<N>();
+    let inputs = |data: &mut Data<Sym>| {
+        for (i, j) in js.iter().enumerate() {
+            let st = push(Node::Input(format!("sc[{i}].0")));
+            let ct = push(Node::Input(format!("sc[{i}].1")));
+            data.set_rotation(i, j, st, ct);
         }
+        let qd: [Sym; N] = std::array::from_fn(|i| push(Node::Input(format!("qd[{i}]"))));
+        qd
     };
-    for (i, node) in nodes.iter().enumerate() {
-        if needed[i] && state[i] {
-            for o in operands(node) {
-                hoist(o, &mut hoisted_list);
+    let vector = |name: &str, v: &[Sym]| {
+        (0..N)
+            .map(move |i| (format!("{name}[{i}]"), Arg::from(v[i])))
+            .collect::<Vec<_>>()
+    };
+    let mut kernels = Vec::new();
+    {
+        let mut data = Data::<Sym>::with_joints(N);
+        let qd = inputs(&mut data);
+        rnea_at_rotations(&skm, &mut data, &qd, None, 1.0);
+        crba_at_rotations(js, &mut data);
+        let mut outputs = Vec::new();
+        for i in 0..N {
+            for j in 0..N {
+                outputs.push((format!("h[({i}, {j})]"), Arg::from(data.h[(i, j)])));
             }
         }
+        outputs.extend(vector("tau", data.tau.as_slice()));
+        kernels.push(Traced {
+            name: "bias_and_mass",
+            doc: "Bias torques C(q, q̇) q̇ + g(q) into `tau` and mass matrix H(q) into `h`",
+            params: "h: &mut MatN<T>, tau: &mut VecN<T>".into(),
+            outputs,
+        });
     }
-    for (_, a) in &outputs {
-        if let Arg::N(n) = a {
-            hoist(*n, &mut hoisted_list);
+    {
+        let mut data = Data::<Sym>::with_joints(N);
+        let qd = inputs(&mut data);
+        let (mut p, mut ctqd, mut g) = ([Sym::C(0.0); N], [Sym::C(0.0); N], [Sym::C(0.0); N]);
+        momentum_terms_at_rotations(&skm, &mut data, &qd, &mut p, &mut ctqd, &mut g);
+        let mut outputs = vector("p", &p);
+        outputs.extend(vector("ctqd", &ctqd));
+        outputs.extend(vector("g", &g));
+        kernels.push(Traced {
+            name: "momentum_terms",
+            doc: "Generalized momentum (rotors included) into `p`, Cᵀ(q, q̇) q̇ into `ctqd` and g(q) into `g`",
+            params: format!("p: &mut [T; {N}], ctqd: &mut [T; {N}], g: &mut [T; {N}]"),
+            outputs,
+        });
+    }
+    let nodes = TAPE.with(|t| std::mem::take(&mut t.borrow_mut().nodes));
+    let zeros = ZEROS.with(|z| std::mem::take(&mut *z.borrow_mut()));
+
+    // what depends on the inputs, and what each kernel needs
+    let mut state = vec![false; nodes.len()];
+    for (i, node) in nodes.iter().enumerate() {
+        state[i] =
+            matches!(node, Node::Input(_)) || operands(node).iter().any(|&o| state[o as usize]);
+    }
+    let needed: Vec<Vec<bool>> = kernels
+        .iter()
+        .map(|k| needed_by(&nodes, &k.outputs))
+        .collect();
+    // hoisted: the parameter-only values a per-call operation or an output reads
+    let mut hoisted_list = Vec::new();
+    let mut hoist = |n: u32| {
+        if !state[n as usize] && !hoisted_list.contains(&n) {
+            hoisted_list.push(n);
+        }
+    };
+    for (kernel, needed) in kernels.iter().zip(&needed) {
+        for (i, node) in nodes.iter().enumerate() {
+            if needed[i] && state[i] {
+                operands(node).into_iter().for_each(&mut hoist);
+            }
+        }
+        for (_, a) in &kernel.outputs {
+            if let Arg::N(n) = a {
+                hoist(*n);
+            }
         }
     }
     hoisted_list.sort();
@@ -364,28 +419,21 @@ pub fn generate<const N: usize>(km: &KernelModel<f64>, robot: &str) -> (String, 
         .enumerate()
         .map(|(j, &n)| (n, j))
         .collect();
-    let no_hoist = HashMap::new();
+    let k = hoisted_list.len();
 
+    // once per model: the parameter-only nodes any kernel needs
     let mut model_code = String::new();
-    let mut call_code = String::new();
     let mut counts = Counts {
         per_model: 0,
-        per_call: 0,
-        hoisted: hoisted_list.len(),
+        hoisted: k,
+        per_call: Vec::new(),
     };
+    let no_hoist = HashMap::new();
     for (i, node) in nodes.iter().enumerate() {
-        if !needed[i] {
-            continue;
-        }
-        let is_op = matches!(node, Node::Bin(..) | Node::Neg(_));
-        if state[i] {
-            let e = expression(node, |a| operand(a, &hoisted));
-            writeln!(call_code, "    let x{i} = {e};").unwrap();
-            counts.per_call += usize::from(is_op);
-        } else {
+        if !state[i] && needed.iter().any(|n| n[i]) {
             let e = expression(node, |a| operand(a, &no_hoist));
             writeln!(model_code, "    let x{i} = {e};").unwrap();
-            counts.per_model += usize::from(is_op);
+            counts.per_model += usize::from(matches!(node, Node::Bin(..) | Node::Neg(_)));
         }
     }
     let k_list = hoisted_list
@@ -393,9 +441,40 @@ pub fn generate<const N: usize>(km: &KernelModel<f64>, robot: &str) -> (String, 
         .map(|n| format!("x{n}"))
         .collect::<Vec<_>>()
         .join(", ");
-    let mut assign = String::new();
-    for (target, a) in &outputs {
-        writeln!(assign, "    {target} = {};", operand(*a, &hoisted)).unwrap();
+    let mut kernel_code = String::new();
+    for (kernel, needed) in kernels.iter().zip(&needed) {
+        let mut body = String::new();
+        let mut ops = 0;
+        for (i, node) in nodes.iter().enumerate() {
+            if needed[i] && state[i] {
+                let e = expression(node, |a| operand(a, &hoisted));
+                writeln!(body, "    let x{i} = {e};").unwrap();
+                ops += usize::from(matches!(node, Node::Bin(..) | Node::Neg(_)));
+            }
+        }
+        for (target, a) in &kernel.outputs {
+            writeln!(body, "    {target} = {};", operand(*a, &hoisted)).unwrap();
+        }
+        counts.per_call.push((kernel.name, ops));
+        write!(
+            kernel_code,
+            r#"
+/// {doc}, from the sines and cosines `sc` of θ + q, the velocities `qd` and the parameter
+/// expressions `k`: {ops} operations.
+#[inline(always)]
+pub fn {name}<T: Real>(
+    k: &[T; K],
+    sc: &[(T, T); N],
+    qd: &[T; N],
+    {params},
+) {{
+{body}}}
+"#,
+            doc = kernel.doc,
+            name = kernel.name,
+            params = kernel.params,
+        )
+        .unwrap();
     }
     let mut checks = vec![format!("km.n() == {N}")];
     for (i, j) in km.joints.iter().enumerate() {
@@ -403,15 +482,14 @@ pub fn generate<const N: usize>(km: &KernelModel<f64>, robot: &str) -> (String, 
     }
     checks.extend(zeros.iter().map(|z| format!("{z} == 0.0")));
     let checks = checks.join("\n        && ");
-    let k = hoisted_list.len();
     let source = format!(
         r#"//! The customized model of `{robot}`'s structure: generated, do not edit.
 //!
 //! Written by `customized::tests::generated_model_is_current` from the general kernels
-//! (`FAULTARM_BLESS=1 cargo test --release generated_model_is_current` rewrites it). It
-//! performs the operations of `rnea_at_rotations` (q̈ = 0) and `crba_at_rotations` that do
-//! not involve a zero parameter, in their order: {per_call} per call, and {per_model} once
-//! per model for the {k} parameter expressions it reads.
+//! (`FAULTARM_BLESS=1 cargo test --release generated_model_is_current` rewrites it). Each
+//! kernel performs the general kernel's operations that do not involve a zero parameter, in
+//! their order; {per_model} operations once per model give the {k} parameter expressions they
+//! read.
 
 #![allow(clippy::all, unused_parens)]
 
@@ -422,7 +500,7 @@ use crate::lanes::Real;
 /// Joints of the structure.
 pub const N: usize = {N};
 
-/// Parameter expressions the per-call kernel reads.
+/// Parameter expressions the kernels read.
 pub const K: usize = {k};
 
 /// Whether `km` has this structure: its joint count, its twists, and zeros where the
@@ -435,20 +513,7 @@ pub fn matches(km: &KernelModel<f64>) -> bool {{
 pub fn hoist<T: Real>(km: &KernelModel<T>) -> [T; K] {{
 {model_code}    [{k_list}]
 }}
-
-/// Bias torques C(q, q̇) q̇ + g(q) into `tau` and mass matrix H(q) into `h`, from the sines
-/// and cosines `sc` of θ + q, the velocities `qd` and the parameter expressions `k`.
-#[inline(always)]
-pub fn bias_and_mass<T: Real>(
-    k: &[T; K],
-    sc: &[(T, T); N],
-    qd: &[T; N],
-    h: &mut MatN<T>,
-    tau: &mut VecN<T>,
-) {{
-{call_code}{assign}}}
-"#,
-        per_call = counts.per_call,
+{kernel_code}"#,
         per_model = counts.per_model,
     );
     (source, counts)
