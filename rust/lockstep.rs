@@ -408,6 +408,25 @@ mod tests {
         }
     }
 
+    /// The run loop's copy for FMA and AVX2 (taken where the CPU has them) and its baseline
+    /// copy record the same run bit for bit, encoder quantization included.
+    #[test]
+    fn dispatched_and_plain_run_loops_agree() {
+        let mk = || {
+            let mut s = sim(1, 20.0, 3.0, 50.0, 50.0, VelocitySource::LinearObserver);
+            s.peaks = None;
+            s.cfg.sensors.resolution = vec![2e-4; 5];
+            s
+        };
+        let (mut a, mut b) = (mk(), mk());
+        let steps = a.steps_to(0.3);
+        let ra = a.run_steps(steps, false, false).unwrap();
+        let rb = b.run_steps_plain(steps, false, false).unwrap();
+        assert!(ra.0.t.len() > 200 && ra.0.y.iter().any(|&y| y != 0.0));
+        assert_eq!(format!("{ra:?}"), format!("{rb:?}"));
+        assert_eq!(format!("{:?}", a.x), format!("{:?}", b.x));
+    }
+
     #[test]
     fn lockstep_runs_end_where_lone_runs_end() {
         check(

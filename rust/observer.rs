@@ -124,7 +124,7 @@ impl PackedLinearObserver {
     }
 
     /// ŷ and the velocity estimate from the observer state `z` (`LinearObserver::outputs`).
-    #[inline]
+    #[inline(always)]
     pub fn outputs(&self, z: &[f64], y_hat: &mut [f64], qd_hat: &mut [f64]) {
         let (n, nz) = (self.n, self.nz);
         for i in 0..n {
@@ -134,7 +134,7 @@ impl PackedLinearObserver {
     }
 
     /// One update with `v` and `y` held over the step (`LinearObserver::update`).
-    #[inline]
+    #[inline(always)]
     pub fn update(&mut self, z: &mut [f64], v: &[f64], y: &[f64]) {
         let (n, nz) = (self.n, self.nz);
         let cols = nz + 2 * n;

@@ -620,8 +620,38 @@ impl Simulation {
         self.run_steps(steps, stop_on_detection, stop_on_isolation)
     }
 
-    /// `run` for a number of steps (what `run` counts once from `t_end`).
+    /// `run` for a number of steps (what `run` counts once from `t_end`). On x86-64 CPUs with
+    /// FMA and AVX2 (checked at run time) the loop runs in a copy compiled for them, with the
+    /// step inlined; it performs the same IEEE operations (as the kernels' copies, see
+    /// `kernel.rs`), so its results are the same bit for bit.
     pub(crate) fn run_steps(
+        &mut self,
+        steps: usize,
+        stop_on_detection: bool,
+        stop_on_isolation: bool,
+    ) -> Result<(Record, StopReason), SimError> {
+        #[cfg(target_arch = "x86_64")]
+        {
+            #[target_feature(enable = "avx2,fma")]
+            unsafe fn fast(
+                sim: &mut Simulation,
+                steps: usize,
+                stop_on_detection: bool,
+                stop_on_isolation: bool,
+            ) -> Result<(Record, StopReason), SimError> {
+                sim.run_steps_plain(steps, stop_on_detection, stop_on_isolation)
+            }
+            if std::is_x86_feature_detected!("fma") && std::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU supports the features `fast` is compiled for.
+                return unsafe { fast(self, steps, stop_on_detection, stop_on_isolation) };
+            }
+        }
+        self.run_steps_plain(steps, stop_on_detection, stop_on_isolation)
+    }
+
+    /// `run_steps` in the baseline instruction set.
+    #[inline(always)]
+    pub(crate) fn run_steps_plain(
         &mut self,
         steps: usize,
         stop_on_detection: bool,
@@ -679,6 +709,7 @@ impl Simulation {
     /// One step's first part: locks, measurement, residuals and estimates, control law and
     /// faults, momentum, decision, record (or peaks), linear observer update. What the rest of
     /// the step needs is written to `st`.
+    #[inline(always)]
     pub(crate) fn step_begin(
         &mut self,
         st: &mut StepState,
@@ -691,6 +722,7 @@ impl Simulation {
     }
 
     /// The momentum residual's terms at the measurements of `step_measure` (if it runs).
+    #[inline(always)]
     pub(crate) fn momentum_terms(&mut self) {
         if let Some(m) = &mut self.momentum {
             let n = self.plant.n();
@@ -713,6 +745,7 @@ impl Simulation {
 
     /// `step_begin` up to the momentum terms: locks, measurement, residuals and estimates,
     /// control law and faults, and the measurements the residual generators use.
+    #[inline(always)]
     pub(crate) fn step_measure(&mut self, st: &mut StepState) -> Result<(), SimError> {
         let n = self.n();
         let StepState {
@@ -805,6 +838,7 @@ impl Simulation {
     /// `step_begin` from the momentum terms on (computed into `self.momentum` for the
     /// measurements of `step_measure`): the momentum residual, the bank residuals, the
     /// decision, the record (or peaks) and the linear observer's update.
+    #[inline(always)]
     pub(crate) fn step_decide(&mut self, st: &mut StepState, rec: &mut Record) {
         let n = self.n();
         let h = self.cfg.dt;
@@ -882,12 +916,14 @@ impl Simulation {
     }
 
     /// The nonlinear observer and (when due) the bank, each one dynamics evaluation.
+    #[inline(always)]
     fn step_observers(&mut self, st: &StepState) -> Result<(), SimError> {
         self.step_nlo(st)?;
         self.step_bank_from(st, 0)
     }
 
     /// The nonlinear observer's update.
+    #[inline(always)]
     pub(crate) fn step_nlo(&mut self, st: &StepState) -> Result<(), SimError> {
         let n = self.n();
         if let Some(nlo) = &mut self.nlo {
@@ -905,6 +941,7 @@ impl Simulation {
     }
 
     /// The updates of bank observers `first..` when the bank is due.
+    #[inline(always)]
     pub(crate) fn step_bank_from(&mut self, st: &StepState, first: usize) -> Result<(), SimError> {
         if !st.bank_due {
             return Ok(());
@@ -931,6 +968,7 @@ impl Simulation {
     }
 
     /// The plant's RK4 step.
+    #[inline(always)]
     pub(crate) fn step_plant(&mut self, st: &StepState) -> Result<(), SimError> {
         let n = self.n();
         let (t, tau, locked) = (st.t, &st.tau, &st.locked);
@@ -942,6 +980,7 @@ impl Simulation {
     }
 
     /// The step's end: locked joints at rest, the state checked, the clock advanced.
+    #[inline(always)]
     pub(crate) fn step_end(&mut self, st: &StepState) -> Result<(), SimError> {
         let n = self.n();
         let (t, locked) = (st.t, &st.locked);
