@@ -2,13 +2,14 @@
 //! forward dynamics' bias torques and mass matrix written out for one structure of robot,
 //! without the operations on its zero parameters.
 //!
-//! The general kernels (`rnea_at_rotations`, `crba_at_rotations`) multiply by every entry of
-//! every link's centre of mass, inertia and joint origin. In a robot file most of them are
-//! exact zeros (`paper5`: 64 of its 5 x 22 kernel constants), and so are the products they
-//! enter. The generator (`trace`, test-only) runs the general kernels once on symbols, keeps
-//! the operations that do not involve a zero, sets apart those that involve parameters only
-//! (computed once per model, `hoist`), and writes the rest out as straight-line Rust
-//! (`paper5.rs`, checked in and checked current by a test).
+//! The general kernels (`rnea_at_rotations`, `crba_at_rotations`, `momentum_terms_at_rotations`)
+//! multiply by every entry of every link's centre of mass, inertia and joint origin. In a robot
+//! file most of them are exact zeros (`paper5`: 93 of the 148 constants the kernels read), and
+//! so are the products they enter. The generator (`trace`, test-only) runs the general kernels
+//! once on symbols, keeps the operations that do not involve a zero, sets apart those that
+//! involve parameters only (computed once per model, `hoist`), and writes the rest out as
+//! straight-line Rust (`paper5.rs`, checked in and checked current by a test). For `paper5` the
+//! bias torques and mass matrix take 474 operations per call, and the momentum terms 262.
 //!
 //! The customized model reads the parameters' values at run time: any model with the
 //! structure (joint count, twists, and zeros where the generator saw them) runs it, whatever

@@ -21,6 +21,11 @@
 //! everywhere) they run a copy compiled for those instructions; it performs the same IEEE
 //! operations, so the results are the same bit for bit.
 //!
+//! For a model with the structure of the reference robot (joint count, twists, and its zero
+//! parameters), the forward dynamics' bias torques and mass matrix, and the momentum terms, run
+//! the customized model instead (`customized`): these kernels generated without the operations
+//! on zero parameters, with the same results bit for bit.
+//!
 //! The forward dynamics is also generic over the scalar (`lanes::Real`): with `F64x4` it
 //! computes four independent states at once, lane for lane what the scalar kernel computes
 //! (campaigns run their simulations four in lockstep).

@@ -70,6 +70,8 @@ def test_spec_errors():
 
 def test_a_campaign_gives_the_same_numbers_twice(local):
     assert len(local.runs) == 220
+    # batches of 24 on at most two threads: most runs go four at a time in SIMD lanes
+    assert sum(r["lockstep"] for r in local.runs) > 110
     again = run_campaign(small_spec(chunk_size=50), progress=False)
     assert again.digest() == local.digest()
     assert again.records(by_magnitude=True) == local.records(by_magnitude=True)

@@ -466,6 +466,7 @@ def _plain(summary: dict) -> dict:
         "confirmed": summary.get("confirmed"),
         "crossings": int(summary["crossings"]),
         "t_end": float(summary["t_end"]),
+        "lockstep": bool(summary.get("lockstep", False)),
     }
     for key in ("peak_before", "peak_after"):
         out[key] = {
@@ -636,6 +637,7 @@ def _run_record(s: Scenario, o: Mapping[str, Any]) -> dict:
         "t_end": float(o["t_end"]),
         **ev,
         "crossings": int(o["crossings"]),
+        "lockstep": bool(o.get("lockstep", False)),
     }
     if s.faulty:
         early = det_t < s.onset
@@ -842,10 +844,12 @@ class CampaignResult:
         )
 
     def digest(self) -> str:
-        """SHA-256 of every run's scenario, events and peaks: equal digests, equal numbers."""
+        """SHA-256 of every run's scenario, events and peaks: equal digests, equal numbers
+        (whether a run went in lockstep, which depends on the batching, is left out)."""
         h = hashlib.sha256()
         for r in self.runs:
-            h.update(json.dumps(_jsonable(r), sort_keys=True).encode())
+            kept = {k: v for k, v in r.items() if k != "lockstep"}
+            h.update(json.dumps(_jsonable(kept), sort_keys=True).encode())
         return h.hexdigest()
 
     def fmeca_records(self, by_magnitude: bool = True) -> list[dict]:
