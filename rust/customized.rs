@@ -15,7 +15,9 @@
 //! structure (joint count, twists, and zeros where the generator saw them) runs it, whatever
 //! its masses, lengths and inertias. It performs the general kernels' remaining operations in
 //! their order, so its results are theirs bit for bit (up to the sign of a zero); a test
-//! checks it on random states and models. Other robots run the general kernels.
+//! checks it on random states and models. Other robots run the general kernels. So do states
+//! that are not finite, or whose velocities are beyond `VELOCITY_MAX`: dropping 0 · x is exact
+//! only for a finite x, and there a NaN must spread as it does in the general kernels.
 
 #[cfg(test)]
 mod trace;
@@ -34,27 +36,54 @@ pub fn hoisted(km: &KernelModel<f64>) -> Option<[f64; K]> {
     paper5::matches(km).then(|| paper5::hoist(km))
 }
 
+/// Beyond this magnitude of a velocity (rad/s) the general kernels run: dropping a product
+/// with a zero parameter is exact only when the other factor is finite, and below it every
+/// intermediate of the kernels is (they are quadratic in the velocities).
+const VELOCITY_MAX: f64 = 1e60;
+
+/// Every entry in (−`max`, `max`) (false for a NaN), in every lane.
+#[inline(always)]
+fn within<T: Real>(x: &[T], max: f64) -> bool {
+    let m = T::splat(max);
+    x.iter()
+        .all(|&v| (m - v).all_positive() && (v + m).all_positive())
+}
+
+/// The sines and cosines in `data` and the velocities `qd` as the structure's arrays, when
+/// `N` is its joint count, the rotations are finite and no velocity is beyond `VELOCITY_MAX`.
+#[inline(always)]
+fn inputs<'a, T: Real, const N: usize>(
+    data: &Data<T>,
+    qd: &'a [T; N],
+) -> Option<([(T, T); paper5::N], &'a [T; paper5::N])> {
+    if N != paper5::N || !within(qd, VELOCITY_MAX) {
+        return None;
+    }
+    let sc: [(T, T); paper5::N] = data.sin_cos();
+    let qd: &[T; paper5::N] = qd.as_slice().try_into().expect("N is the structure's");
+    within(&sc.map(|(s, c)| s + c), 3.0).then_some((sc, qd))
+}
+
 /// Bias torques into `data.tau` and mass matrix into `data.h`, as `rnea_at_rotations` (q̈ = 0,
 /// gravity scale 1) and `crba_at_rotations` compute them, from the rotations in `data`.
-/// False (and nothing written) when `N` is not the customized structure's joint count.
+/// False (and nothing written) when `N` is not the customized structure's joint count, a
+/// rotation is not finite or a velocity is beyond `VELOCITY_MAX`: the general kernels then run.
 #[inline(always)]
 pub(crate) fn bias_and_mass<T: Real, const N: usize>(
     k: &[T; K],
     data: &mut Data<T>,
     qd: &[T; N],
 ) -> bool {
-    if N != paper5::N {
+    let Some((sc, qd)) = inputs(data, qd) else {
         return false;
-    }
-    let sc: [(T, T); paper5::N] = data.sin_cos();
-    let qd: &[T; paper5::N] = qd.as_slice().try_into().expect("N is the structure's");
+    };
     paper5::bias_and_mass(k, &sc, qd, &mut data.h, &mut data.tau);
     true
 }
 
 /// The generalized momentum (rotors included), Cᵀ(q, q̇) q̇ and g(q), as
 /// `momentum_terms_at_rotations` computes them, from the rotations in `data`. False (and
-/// nothing written) when `N` is not the customized structure's joint count.
+/// nothing written) as for `bias_and_mass`.
 #[inline(always)]
 pub(crate) fn momentum_terms<T: Real, const N: usize>(
     k: &[T; K],
@@ -64,14 +93,12 @@ pub(crate) fn momentum_terms<T: Real, const N: usize>(
     ctqd: &mut [T; N],
     g: &mut [T; N],
 ) -> bool {
-    if N != paper5::N {
+    let Some((sc, qd)) = inputs(data, qd) else {
         return false;
-    }
-    let sc: [(T, T); paper5::N] = data.sin_cos();
+    };
     fn fixed<T, const N: usize>(v: &mut [T; N]) -> &mut [T; paper5::N] {
         v.as_mut_slice().try_into().expect("N is the structure's")
     }
-    let qd: &[T; paper5::N] = qd.as_slice().try_into().expect("N is the structure's");
     paper5::momentum_terms(k, &sc, qd, fixed(p), fixed(ctqd), fixed(g));
     true
 }
@@ -190,6 +217,46 @@ mod tests {
         }
         // the comparison is not one of zeros
         assert!(nonzero_outputs > 200 * 30, "{nonzero_outputs}");
+    }
+
+    /// Dropping a product with a zero is exact only for a finite other factor: for a state
+    /// that is not finite, or velocities large enough to overflow, the general kernels run, so
+    /// that a NaN spreads as it does there (the simulation then stops on it).
+    #[test]
+    fn states_beyond_finite_arithmetic_run_the_general_kernels() {
+        let m = paper5();
+        let k = m.kernel().customized.expect("paper5 has its own structure");
+        let mut data = Data::new(&m);
+        let qd_ok = [1.0, -2.0, 0.5, 3.0, -1.5];
+        let set = |data: &mut Data, angle0: f64| {
+            for i in 0..5 {
+                let (s, c) = sin_cos(if i == 0 { angle0 } else { 0.1 * i as f64 });
+                data.set_rotation(i, &m.kernel().joints[i], s, c);
+            }
+        };
+        set(&mut data, 0.3);
+        assert!(bias_and_mass(&k, &mut data, &qd_ok));
+        let (mut p, mut c, mut g) = ([0.0; 5], [0.0; 5], [0.0; 5]);
+        assert!(momentum_terms(&k, &data, &qd_ok, &mut p, &mut c, &mut g));
+        for bad in [f64::NAN, f64::INFINITY, 1e200] {
+            let mut qd = qd_ok;
+            qd[3] = bad;
+            assert!(!bias_and_mass(&k, &mut data, &qd), "q̇ {bad}");
+            assert!(!momentum_terms(&k, &data, &qd, &mut p, &mut c, &mut g));
+        }
+        for bad in [f64::NAN, f64::INFINITY] {
+            set(&mut data, bad);
+            assert!(!bias_and_mass(&k, &mut data, &qd_ok), "q {bad}");
+            assert!(!momentum_terms(&k, &data, &qd_ok, &mut p, &mut c, &mut g));
+        }
+        // end to end: a NaN joint angle gives a NaN acceleration, as the general kernels give
+        // (the customized bias torques would drop its products with the zero gravity entries)
+        let mut qdd = [0.0; 5];
+        let q = [f64::NAN, 0.1, 0.2, 0.3, 0.4];
+        let torque = [0.5, 27.0, 7.0, 0.1, -0.2];
+        let r =
+            crate::dynamics::forward_dynamics(&m, &mut data, &q, &qd_ok, &torque, None, &mut qdd);
+        assert!(r.is_err() || qdd.iter().all(|a| a.is_nan()), "{qdd:?}");
     }
 
     /// A model that breaks the structure (a nonzero where the customized model assumes a zero,

@@ -72,7 +72,8 @@ pub struct KernelModel<T> {
     pub gravity: Vector3<T>,
     /// The parameter expressions of the customized model, when the model has its structure
     /// (see `customized`): the forward dynamics then runs it instead of the general kernels.
-    pub customized: Option<[T; customized::K]>,
+    /// Derived from the other fields by `from_model` and `from_lanes`.
+    pub(crate) customized: Option<[T; customized::K]>,
 }
 
 impl KernelModel<f64> {
@@ -997,6 +998,16 @@ mod tests {
         Model::from_toml_str(PAPER5_TOML, "paper5").unwrap()
     }
 
+    /// paper5 with a centre of mass off its link's axis: not the customized model's
+    /// structure, so the general kernels run.
+    fn paper5_general() -> Model {
+        let mut spec = paper5().spec;
+        spec.joints[1].link.com[1] = 0.01;
+        let m = Model::from_spec(spec, "paper5, general").unwrap();
+        assert!(m.kernel().customized.is_none() && paper5().kernel().customized.is_some());
+        m
+    }
+
     const Q: [f64; 5] = [0.3, -0.2, 0.7, 0.1, -0.4];
     const QD: [f64; 5] = [0.5, -1.1, 0.8, 1.3, -0.7];
 
@@ -1004,7 +1015,11 @@ mod tests {
     /// perform the same IEEE operations: their results are equal bit for bit.
     #[test]
     fn dispatched_and_plain_kernels_agree() {
-        let m = paper5();
+        dispatched_and_plain_kernels_agree_on(paper5());
+        dispatched_and_plain_kernels_agree_on(paper5_general());
+    }
+
+    fn dispatched_and_plain_kernels_agree_on(m: Model) {
         let (mut d1, mut d2) = (Data::new(&m), Data::new(&m));
         let torque = [0.5, 27.0, 7.0, 0.1, -0.2];
         let (mut a1, mut a2) = ([0.0; 5], [0.0; 5]);
@@ -1042,7 +1057,11 @@ mod tests {
     /// lane for lane, the scalar kernel's results bit for bit, directly and near a q0.
     #[test]
     fn lanes_compute_the_scalar_forward_dynamics_bit_for_bit() {
-        let base = paper5();
+        lanes_compute_the_scalar_forward_dynamics_on(paper5());
+        lanes_compute_the_scalar_forward_dynamics_on(paper5_general());
+    }
+
+    fn lanes_compute_the_scalar_forward_dynamics_on(base: Model) {
         let models: Vec<Model> = (0..LANES)
             .map(|l| {
                 let mut spec = base.spec.clone();

@@ -22,8 +22,8 @@ use crate::sim::{Record, SimError, Simulation, StepState};
 
 /// Whether `sims` can step together to `t_end`: the same joint count, step, clock and number
 /// of steps left, the same residual generators (nonlinear observer, momentum residual, bank and
-/// its period), and
-/// each keeping peaks rather than time series.
+/// its period), models of the same twists and all or none customized, and each keeping peaks
+/// rather than time series.
 pub fn compatible(sims: &[&mut Simulation], t_end: f64) -> bool {
     let a = &sims[0];
     sims.iter().all(|s| {
@@ -42,12 +42,13 @@ pub fn compatible(sims: &[&mut Simulation], t_end: f64) -> bool {
     })
 }
 
-/// The same joint twists (`Twist`): the lanes then take the same written-out rotation
-/// products as each model alone (with different twists the lanes would take the general ones,
-/// whose zeros can differ in sign).
+/// The same joint twists (`Twist`), and both or neither with the customized model: the lanes
+/// then take the same written-out products as each model alone (otherwise the lanes would take
+/// the general ones, whose zeros can differ in sign).
 fn same_twists(a: &Model, b: &Model) -> bool {
     let (ka, kb) = (a.kernel(), b.kernel());
     ka.n() == kb.n()
+        && ka.customized.is_some() == kb.customized.is_some()
         && ka
             .joints
             .iter()
@@ -293,11 +294,35 @@ mod tests {
         bank_w: f64,
         src: VelocitySource,
     ) -> Simulation {
-        let model = Model::from_toml_str(PAPER5_TOML, "paper5").unwrap();
+        sim_on([false, false], lane, kp, big, nlo_w, bank_w, src)
+    }
+
+    /// `sim` with the plant's model (`general[0]`) and the residual generators' (`general[1]`)
+    /// moved off the customized model's structure (a centre of mass off its link's axis), so
+    /// that they run the general kernels.
+    fn sim_on(
+        general: [bool; 2],
+        lane: usize,
+        kp: f64,
+        big: f64,
+        nlo_w: f64,
+        bank_w: f64,
+        src: VelocitySource,
+    ) -> Simulation {
+        let paper5 = Model::from_toml_str(PAPER5_TOML, "paper5").unwrap();
+        let off_axis = |mut spec: crate::model::RobotSpec, general: bool| {
+            if general {
+                spec.joints[1].link.com[1] = 0.01;
+            }
+            let m = Model::from_spec(spec, "lane").unwrap();
+            assert_eq!(m.kernel().customized.is_none(), general);
+            m
+        };
+        let model = off_axis(paper5.spec.clone(), general[0]);
         let n = 5;
-        let mut spec = model.spec.clone();
+        let mut spec = paper5.spec.clone();
         spec.joints[2].link.mass *= 1.0 + 0.05 * lane as f64;
-        let res_model = Model::from_spec(spec, "res").unwrap();
+        let res_model = off_axis(spec, general[1]);
         let q0 = vec![0.3, -0.2, 0.7, 0.1, -0.4];
         let cfg = SimConfig {
             dt: 1e-3,
@@ -427,8 +452,41 @@ mod tests {
         assert_eq!(format!("{:?}", a.x), format!("{:?}", b.x));
     }
 
+    /// Models of the customized structure and of another do not step together (their lanes
+    /// would take the general kernels, whose zeros can differ in sign).
+    #[test]
+    fn models_of_different_structures_do_not_step_together() {
+        for general in [[true, false], [false, true]] {
+            let mut s: Vec<Simulation> = (0..4)
+                .map(|l| {
+                    let g = if l == 3 { general } else { [false, false] };
+                    sim_on(g, l, 20.0, 3.0, 50.0, 50.0, VelocitySource::LinearObserver)
+                })
+                .collect();
+            let [s0, s1, s2, s3] = &mut s[..] else {
+                panic!()
+            };
+            assert!(!compatible(&[s0, s1, s2, s3], 0.3), "{general:?}");
+        }
+    }
+
     #[test]
     fn lockstep_runs_end_where_lone_runs_end() {
+        // the general kernels in lanes (models off the customized structure)
+        check(
+            &|l| {
+                sim_on(
+                    [true, true],
+                    l,
+                    20.0,
+                    3.0,
+                    50.0,
+                    50.0,
+                    VelocitySource::LinearObserver,
+                )
+            },
+            0.3,
+        );
         check(
             &|l| sim(l, 20.0, 3.0, 50.0, 50.0, VelocitySource::LinearObserver),
             0.3,

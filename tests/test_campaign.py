@@ -36,6 +36,8 @@ def small_spec(**kw) -> CampaignSpec:
         "calibration_runs": 6,
         "seed": 7,
         "chunk_size": 24,
+        # two threads whatever the machine: 12 runs per thread and chunk, so they go in lockstep
+        "threads": 2,
         **kw,
     }
     return CampaignSpec.from_fmeca(load_fmeca(), **kw)

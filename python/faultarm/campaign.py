@@ -637,6 +637,8 @@ def _run_record(s: Scenario, o: Mapping[str, Any]) -> dict:
         "t_end": float(o["t_end"]),
         **ev,
         "crossings": int(o["crossings"]),
+        # whether the run went four at a time in SIMD lanes: up to the batching, so not a
+        # result (digest() leaves it out)
         "lockstep": bool(o.get("lockstep", False)),
     }
     if s.faulty:

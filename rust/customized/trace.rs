@@ -97,7 +97,6 @@ fn bin(op: Op, a: Sym, b: Sym) -> Sym {
         (Op::Mul, C(z), _) | (Op::Mul, _, C(z)) if z == 0.0 => C(0.0),
         (Op::Mul, C(o), x) | (Op::Mul, x, C(o)) | (Op::Div, x, C(o)) if o == 1.0 => x,
         (Op::Mul, C(o), x) | (Op::Mul, x, C(o)) if o == -1.0 => -x,
-        (Op::Div, C(z), _) if z == 0.0 => C(0.0),
         _ => {
             let (a, b) = (Arg::from(a), Arg::from(b));
             // a + b and a b are b + a and b a bit for bit: one order for both
