@@ -595,7 +595,10 @@ fn forward_dynamics_at_rotations<T: Real, const N: usize>(
     qdd: &mut [T; N],
 ) -> Result<(), SingularMassMatrix> {
     let js = km.joints::<N>();
-    let done = (km.customized.as_ref()).is_some_and(|k| customized::bias_and_mass(k, data, qd));
+    let done = km
+        .customized
+        .as_ref()
+        .is_some_and(|k| customized::bias_and_mass(k, data, qd));
     if !done {
         rnea_at_rotations(km, data, qd, None, 1.0);
         crba_at_rotations(js, data);
@@ -688,7 +691,9 @@ fn momentum_terms_kernel<T: Real, const N: usize>(
     g: &mut [T; N],
 ) {
     data.update_rotations(km.joints::<N>(), q);
-    let done = (km.customized.as_ref())
+    let done = km
+        .customized
+        .as_ref()
         .is_some_and(|k| customized::momentum_terms(k, data, qd, p, ctqd, g));
     if !done {
         momentum_terms_at_rotations(km, data, qd, p, ctqd, g);
