@@ -595,10 +595,10 @@ fn forward_dynamics_at_rotations<T: Real, const N: usize>(
     qdd: &mut [T; N],
 ) -> Result<(), SingularMassMatrix> {
     let js = km.joints::<N>();
-    let done = km
-        .customized
-        .as_ref()
-        .is_some_and(|k| customized::bias_and_mass(k, data, qd));
+    let done = match &km.customized {
+        Some(k) => customized::bias_and_mass(k, data, qd),
+        None => false,
+    };
     if !done {
         rnea_at_rotations(km, data, qd, None, 1.0);
         crba_at_rotations(js, data);
@@ -691,10 +691,10 @@ fn momentum_terms_kernel<T: Real, const N: usize>(
     g: &mut [T; N],
 ) {
     data.update_rotations(km.joints::<N>(), q);
-    let done = km
-        .customized
-        .as_ref()
-        .is_some_and(|k| customized::momentum_terms(k, data, qd, p, ctqd, g));
+    let done = match &km.customized {
+        Some(k) => customized::momentum_terms(k, data, qd, p, ctqd, g),
+        None => false,
+    };
     if !done {
         momentum_terms_at_rotations(km, data, qd, p, ctqd, g);
     }
