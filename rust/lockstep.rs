@@ -94,7 +94,7 @@ fn run_lanes_n<const N: usize>(
         // what a lone run would still take after this step
         let left = steps - k - 1;
         for l in 0..LANES {
-            if let Err(e) = sims[l].step_measure(&mut states[l]) {
+            if let Err(e) = sims[l].step_measure::<N>(&mut states[l]) {
                 results[l] = Some(Err(e));
             }
         }
@@ -107,7 +107,7 @@ fn run_lanes_n<const N: usize>(
             }
         }
         for l in (0..LANES).filter(|&l| results[l].is_none()) {
-            sims[l].step_decide(&mut states[l], &mut recs[l]);
+            sims[l].step_decide::<N>(&mut states[l], &mut recs[l]);
         }
         let stage = if results.iter().any(Option::is_some) {
             Some(Stage::Nlo)
@@ -118,7 +118,7 @@ fn run_lanes_n<const N: usize>(
             Some(stage) => stage,
             None => {
                 for l in 0..LANES {
-                    if let Err(e) = sims[l].step_end(&states[l]) {
+                    if let Err(e) = sims[l].step_end::<N>(&states[l]) {
                         results[l] = Some(Err(e));
                     }
                 }
@@ -131,7 +131,7 @@ fn run_lanes_n<const N: usize>(
         // finish this step and the run of every simulation still going, each alone
         for l in 0..LANES {
             if results[l].is_none() {
-                results[l] = Some(finish_alone(sims[l], &states[l], stage, left));
+                results[l] = Some(finish_alone::<N>(sims[l], &states[l], stage, left));
             }
         }
         return results.map(|r| r.expect("every lane finished"));
@@ -140,7 +140,7 @@ fn run_lanes_n<const N: usize>(
 }
 
 /// The rest of the step from `stage`, then the `left` steps of the run, for one simulation.
-fn finish_alone(
+fn finish_alone<const N: usize>(
     sim: &mut Simulation,
     st: &StepState,
     stage: Stage,
@@ -150,16 +150,16 @@ fn finish_alone(
         Stage::Nlo => {
             sim.step_nlo(st)?;
             sim.step_bank_from(st, 0)?;
-            sim.step_plant(st)?;
+            sim.step_plant::<N>(st)?;
         }
         Stage::Bank(k) => {
             sim.step_bank_from(st, k)?;
-            sim.step_plant(st)?;
+            sim.step_plant::<N>(st)?;
         }
-        Stage::Plant => sim.step_plant(st)?,
+        Stage::Plant => sim.step_plant::<N>(st)?,
         Stage::Done => return sim.run_steps(left, false, false).map(|_| ()),
     }
-    sim.step_end(st)?;
+    sim.step_end::<N>(st)?;
     sim.run_steps(left, false, false).map(|_| ())
 }
 

@@ -66,7 +66,6 @@ impl LinearObserver {
 /// dot product (nalgebra's `gemv` on dynamic matrices of these sizes costs about 3x more).
 #[derive(Clone, Debug)]
 pub struct PackedLinearObserver {
-    n: usize,
     nz: usize,
     /// nz rows of [Φ Γv Γy] (nz + 2n columns).
     step: Vec<f64>,
@@ -113,7 +112,6 @@ impl PackedLinearObserver {
             }
         }
         PackedLinearObserver {
-            n,
             nz,
             step,
             out,
@@ -123,28 +121,52 @@ impl PackedLinearObserver {
         }
     }
 
-    /// ŷ and the velocity estimate from the observer state `z` (`LinearObserver::outputs`).
+    /// ŷ and the velocity estimate from the observer state `z` (`LinearObserver::outputs`),
+    /// for `N` joints (the model's): a full-order observer's products then have lengths known
+    /// at compile time.
     #[inline(always)]
-    pub fn outputs(&self, z: &[f64], y_hat: &mut [f64], qd_hat: &mut [f64]) {
-        let (n, nz) = (self.n, self.nz);
-        for i in 0..n {
-            y_hat[i] = self.q_e[i] + dot(&self.out[i * nz..(i + 1) * nz], z);
-            qd_hat[i] = dot(&self.out[(n + i) * nz..(n + i + 1) * nz], z);
+    pub fn outputs<const N: usize>(&self, z: &[f64], y_hat: &mut [f64], qd_hat: &mut [f64]) {
+        if self.nz == 2 * N {
+            self.outputs_sized(N, 2 * N, z, y_hat, qd_hat)
+        } else {
+            self.outputs_sized(N, self.nz, z, y_hat, qd_hat)
         }
     }
 
-    /// One update with `v` and `y` held over the step (`LinearObserver::update`).
     #[inline(always)]
-    pub fn update(&mut self, z: &mut [f64], v: &[f64], y: &[f64]) {
-        let (n, nz) = (self.n, self.nz);
-        let cols = nz + 2 * n;
-        self.w[..nz].copy_from_slice(z);
+    fn outputs_sized(&self, n: usize, nz: usize, z: &[f64], y_hat: &mut [f64], qd_hat: &mut [f64]) {
+        let (out, z) = (&self.out[..2 * n * nz], &z[..nz]);
+        let (y_hat, qd_hat, q_e) = (&mut y_hat[..n], &mut qd_hat[..n], &self.q_e[..n]);
         for i in 0..n {
-            self.w[nz + i] = v[i] - self.v_e[i];
-            self.w[nz + n + i] = y[i] - self.q_e[i];
+            y_hat[i] = q_e[i] + dot(&out[i * nz..(i + 1) * nz], z);
+            qd_hat[i] = dot(&out[(n + i) * nz..(n + i + 1) * nz], z);
+        }
+    }
+
+    /// One update with `v` and `y` held over the step (`LinearObserver::update`), for `N`
+    /// joints (as `outputs`).
+    #[inline(always)]
+    pub fn update<const N: usize>(&mut self, z: &mut [f64], v: &[f64], y: &[f64]) {
+        if self.nz == 2 * N {
+            self.update_sized(N, 2 * N, z, v, y)
+        } else {
+            self.update_sized(N, self.nz, z, v, y)
+        }
+    }
+
+    #[inline(always)]
+    fn update_sized(&mut self, n: usize, nz: usize, z: &mut [f64], v: &[f64], y: &[f64]) {
+        let cols = nz + 2 * n;
+        let (z, v, y) = (&mut z[..nz], &v[..n], &y[..n]);
+        let (w, step) = (&mut self.w[..cols], &self.step[..nz * cols]);
+        let (v_e, q_e) = (&self.v_e[..n], &self.q_e[..n]);
+        w[..nz].copy_from_slice(z);
+        for i in 0..n {
+            w[nz + i] = v[i] - v_e[i];
+            w[nz + n + i] = y[i] - q_e[i];
         }
         for (r, zr) in z.iter_mut().enumerate() {
-            *zr = dot(&self.step[r * cols..(r + 1) * cols], &self.w);
+            *zr = dot(&step[r * cols..(r + 1) * cols], w);
         }
     }
 }
@@ -223,8 +245,16 @@ mod tests {
 
     #[test]
     fn packed_linear_observer_matches_the_matrix_products() {
+        // a full-order observer (nz = 2n, the lengths known at compile time) and one with
         // nz ≠ 2n, so that rows and columns of the wrong length would show
-        let (n, nz) = (5, 7);
+        for nz in [10, 7] {
+            check_packed_observer(nz);
+        }
+    }
+
+    fn check_packed_observer(nz: usize) {
+        const N: usize = 5;
+        let n = N;
         let m = |r, c, k: usize| {
             DMatrix::from_fn(r, c, |i, j| {
                 (((i * 7 + j * 3 + k) % 11) as f64 - 5.0) * 0.013
@@ -250,11 +280,11 @@ mod tests {
         // the defining equations, with nalgebra's products
         for _ in 0..3 {
             z = &o.phi * &z + &o.gamma_v * &dv + &o.gamma_y * &dy;
-            p.update(&mut zp, &v, &y);
+            p.update::<N>(&mut zp, &v, &y);
         }
         let (yh, qh) = (&o.q_e + &o.c * &z, &o.d * &z);
         let (mut yp, mut qp) = (vec![0.0; n], vec![0.0; n]);
-        p.outputs(&zp, &mut yp, &mut qp);
+        p.outputs::<N>(&zp, &mut yp, &mut qp);
         for i in 0..nz {
             assert!((z[i] - zp[i]).abs() < 1e-15, "z[{i}]");
         }

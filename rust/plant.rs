@@ -64,17 +64,28 @@ impl Plant {
         locked: Option<&[bool]>,
         h: f64,
     ) -> Result<(), SingularMassMatrix> {
-        let n = self.n();
-        let (q, qd) = x[..2 * n].split_at_mut(n);
-        with_n!(n, N => plant_step_n::<N>(
+        with_n!(self.n(), N => self.step_n::<N>(x, head(torque), locked.map(head), h))
+    }
+
+    /// `step` for the model's `N` joints.
+    #[inline(always)]
+    pub(crate) fn step_n<const N: usize>(
+        &mut self,
+        x: &mut [f64],
+        torque: &[f64; N],
+        locked: Option<&[bool; N]>,
+        h: f64,
+    ) -> Result<(), SingularMassMatrix> {
+        let (q, qd) = x[..2 * N].split_at_mut(N);
+        plant_step_n::<N>(
             &self.model,
             &mut self.data,
             head_mut(q),
             head_mut(qd),
-            head(torque),
-            locked.map(head),
+            torque,
+            locked,
             h,
-        ))
+        )
     }
 
     /// Joint-side motor torque N Kc K v for the applied voltages `v`.

@@ -18,6 +18,7 @@
 use crate::decision::{Decision, DecisionConfig, Family, FAMILIES};
 use crate::dynamics::{crba, Data, SingularMassMatrix};
 use crate::faults::{self, Fault};
+use crate::kernel::head;
 use crate::model::{Model, MAX_JOINTS};
 use crate::momentum::MomentumResidual;
 use crate::observer::{LinearObserver, NonlinearObserver, PackedLinearObserver};
@@ -578,12 +579,12 @@ impl Simulation {
         // the nonlinear observers restart joint j from the linear observer's estimate (which
         // the supervisor re-designs without the faulty sensor) and are corrected with it from
         // now on, instead of running that joint open loop
-        self.obs.outputs(
+        let n = self.n();
+        with_n!(n, N => self.obs.outputs::<N>(
             self.z.as_slice(),
             self.y_hat.as_mut_slice(),
             self.qd_hat.as_mut_slice(),
-        );
-        let n = self.n();
+        ));
         for ob in self.nlo.iter_mut().chain(self.bank.iter_mut()) {
             ob.x[j] = self.y_hat[j];
             ob.x[n + j] = if self.brakes[j] { 0.0 } else { self.qd_hat[j] };
@@ -657,7 +658,18 @@ impl Simulation {
         stop_on_detection: bool,
         stop_on_isolation: bool,
     ) -> Result<(Record, StopReason), SimError> {
-        let n = self.n();
+        with_n!(self.n(), N => self.run_steps_n::<N>(steps, stop_on_detection, stop_on_isolation))
+    }
+
+    /// `run_steps_plain` for the model's `N` joints.
+    #[inline(always)]
+    fn run_steps_n<const N: usize>(
+        &mut self,
+        steps: usize,
+        stop_on_detection: bool,
+        stop_on_isolation: bool,
+    ) -> Result<(Record, StopReason), SimError> {
+        let n = N;
         let every = self.cfg.record_every;
         let mut rec = Record::default();
         let cap = if self.peaks.is_some() {
@@ -684,10 +696,10 @@ impl Simulation {
         let mut reason = StopReason::EndTime;
         let mut st = StepState::default();
         for _ in 0..steps {
-            self.step_begin(&mut st, &mut rec)?;
+            self.step_begin::<N>(&mut st, &mut rec)?;
             self.step_observers(&st)?;
-            self.step_plant(&st)?;
-            self.step_end(&st)?;
+            self.step_plant::<N>(&st)?;
+            self.step_end::<N>(&st)?;
             let (det, iso) = (st.det, st.iso);
             if (stop_on_detection && det) || (stop_on_isolation && iso) {
                 reason = if iso && stop_on_isolation {
@@ -710,14 +722,14 @@ impl Simulation {
     /// faults, momentum, decision, record (or peaks), linear observer update. What the rest of
     /// the step needs is written to `st`.
     #[inline(always)]
-    pub(crate) fn step_begin(
+    pub(crate) fn step_begin<const N: usize>(
         &mut self,
         st: &mut StepState,
         rec: &mut Record,
     ) -> Result<(), SimError> {
-        self.step_measure(st)?;
+        self.step_measure::<N>(st)?;
         self.momentum_terms();
-        self.step_decide(st, rec);
+        self.step_decide::<N>(st, rec);
         Ok(())
     }
 
@@ -746,8 +758,11 @@ impl Simulation {
     /// `step_begin` up to the momentum terms: locks, measurement, residuals and estimates,
     /// control law and faults, and the measurements the residual generators use.
     #[inline(always)]
-    pub(crate) fn step_measure(&mut self, st: &mut StepState) -> Result<(), SimError> {
-        let n = self.n();
+    pub(crate) fn step_measure<const N: usize>(
+        &mut self,
+        st: &mut StepState,
+    ) -> Result<(), SimError> {
+        let n = N;
         let StepState {
             v_cmd,
             v_app,
@@ -781,7 +796,7 @@ impl Simulation {
         }
         faults::apply_to_measurement(&self.cfg.faults, t, &mut self.y, &mut self.stuck);
         // 3. residuals and estimates
-        self.obs.outputs(
+        self.obs.outputs::<N>(
             self.z.as_slice(),
             self.y_hat.as_mut_slice(),
             self.qd_hat.as_mut_slice(),
@@ -839,8 +854,8 @@ impl Simulation {
     /// measurements of `step_measure`): the momentum residual, the bank residuals, the
     /// decision, the record (or peaks) and the linear observer's update.
     #[inline(always)]
-    pub(crate) fn step_decide(&mut self, st: &mut StepState, rec: &mut Record) {
-        let n = self.n();
+    pub(crate) fn step_decide<const N: usize>(&mut self, st: &mut StepState, rec: &mut Record) {
+        let n = N;
         let h = self.cfg.dt;
         let every = self.cfg.record_every;
         let t = st.t;
@@ -890,28 +905,29 @@ impl Simulation {
         } else if self.step % every as u64 == 0 {
             rec.t.push(t);
             rec.q.extend_from_slice(&self.x[..n]);
-            rec.qd.extend_from_slice(&self.x[n..]);
-            rec.y.extend_from_slice(&self.y);
-            rec.q_hat.extend_from_slice(self.y_hat.as_slice());
-            rec.qd_hat.extend_from_slice(self.qd_hat.as_slice());
+            rec.qd.extend_from_slice(&self.x[n..2 * n]);
+            rec.y.extend_from_slice(&self.y[..n]);
+            rec.q_hat.extend_from_slice(&self.y_hat.as_slice()[..n]);
+            rec.qd_hat.extend_from_slice(&self.qd_hat.as_slice()[..n]);
             rec.v_cmd.extend_from_slice(&v_cmd[..n]);
             rec.v_applied.extend_from_slice(&v_app[..n]);
             rec.r_luenberger.extend_from_slice(&r_l[..n]);
             if let Some(m) = &self.momentum {
-                rec.r_momentum.extend_from_slice(&m.r);
+                rec.r_momentum.extend_from_slice(&m.r[..n]);
             }
             if let Some(nlo) = &self.nlo {
-                rec.r_innovation.extend_from_slice(&self.innov);
-                rec.qd_nonlinear.extend_from_slice(&nlo.x[n..]);
+                rec.r_innovation.extend_from_slice(&self.innov[..n]);
+                rec.qd_nonlinear.extend_from_slice(&nlo.x[n..2 * n]);
             }
             if !self.bank.is_empty() {
-                rec.r_bank.extend_from_slice(&self.r_bank);
+                rec.r_bank.extend_from_slice(&self.r_bank[..n]);
             }
-            rec.locked
-                .extend(locked[..n].iter().map(|&b| if b { 1.0 } else { 0.0 }));
+            let locked: [f64; N] = std::array::from_fn(|i| if locked[i] { 1.0 } else { 0.0 });
+            rec.locked.extend_from_slice(&locked);
         }
         // 7. observer updates with the clipped command and y held over the step
-        self.obs.update(self.z.as_mut_slice(), &v_cmd[..n], &self.y);
+        self.obs
+            .update::<N>(self.z.as_mut_slice(), &v_cmd[..n], &self.y);
         (st.bank_due, st.det, st.iso) = (bank_due, det, iso);
     }
 
@@ -969,20 +985,19 @@ impl Simulation {
 
     /// The plant's RK4 step.
     #[inline(always)]
-    pub(crate) fn step_plant(&mut self, st: &StepState) -> Result<(), SimError> {
-        let n = self.n();
+    pub(crate) fn step_plant<const N: usize>(&mut self, st: &StepState) -> Result<(), SimError> {
         let (t, tau, locked) = (st.t, &st.tau, &st.locked);
         // 8. plant
         self.plant
-            .step(&mut self.x, &tau[..n], Some(&locked[..n]), self.cfg.dt)
+            .step_n::<N>(&mut self.x, head(tau), Some(head(locked)), self.cfg.dt)
             .map_err(|_| SimError::Singular(t))?;
         Ok(())
     }
 
     /// The step's end: locked joints at rest, the state checked, the clock advanced.
     #[inline(always)]
-    pub(crate) fn step_end(&mut self, st: &StepState) -> Result<(), SimError> {
-        let n = self.n();
+    pub(crate) fn step_end<const N: usize>(&mut self, st: &StepState) -> Result<(), SimError> {
+        let n = N;
         let (t, locked) = (st.t, &st.locked);
         let h = self.cfg.dt;
         for i in 0..n {
