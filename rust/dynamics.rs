@@ -284,7 +284,7 @@ impl<T: Real> Data<T> {
 
     /// `update_rotations` for a `q` near a `q0` whose sines and cosines `base` are known:
     /// sin and cos of θ + q0 + δ by the angle-addition formulas, with sin δ and cos δ from
-    /// their Taylor series when |δ| ≤ 1/64 (truncation below 1e-20, so the result is as
+    /// their Taylor series when |δ| ≤ 1/64 (`small_angle_sin_cos`: the result is as
     /// accurate as `sin_cos`, at a fraction of its cost), from `sin_cos` otherwise. This is
     /// what the later stages of an RK4 step need: their q differ from the step's start by h q̇.
     #[inline(always)]
@@ -314,25 +314,38 @@ impl<T: Real> Data<T> {
     }
 }
 
-/// (sin d, 1 − cos d) for |d| ≤ 1/64 by their Taylor series to d⁹ and d¹⁰, in Horner form
-/// with the reciprocals of the factorial ratios as constants (no division).
+/// Offsets |d| up to which `small_angle_sin_cos` takes its short series (sin to d⁵, 1 − cos to
+/// d⁶: truncation below 2e-22 of their magnitudes). An RK4 stage at 0.1 ms moves a joint
+/// this far only beyond about 10 rad/s.
+const SHORT_SERIES_MAX: f64 = 1.0 / 1024.0;
+
+/// (sin d, 1 − cos d) for |d| ≤ 1/64 by their Taylor series: to d⁵ and d⁶ in Horner form where
+/// |d| ≤ `SHORT_SERIES_MAX`, elsewhere to d⁹ and d¹⁰ (truncation below 1e-20 of their
+/// magnitudes), with the reciprocals of the factorial ratios as constants (no division).
 #[inline(always)]
 fn small_angle_sin_cos<T: Real>(d: T) -> (T, T) {
     let (c, one) = (T::splat, T::one());
     let d2 = d * d;
-    let s = d
-        * (one
-            - d2 * c(1.0 / 6.0)
-                * (one
-                    - d2 * c(1.0 / 20.0)
-                        * (one - d2 * c(1.0 / 42.0) * (one - d2 * c(1.0 / 72.0)))));
-    let omc = d2
-        * c(0.5)
-        * (one
-            - d2 * c(1.0 / 12.0)
-                * (one
-                    - d2 * c(1.0 / 30.0)
-                        * (one - d2 * c(1.0 / 56.0) * (one - d2 * c(1.0 / 90.0)))));
+    let mut s = d + d * d2 * (c(-1.0 / 6.0) + d2 * c(1.0 / 120.0));
+    let mut omc = d2 * (c(0.5) + d2 * (c(-1.0 / 24.0) + d2 * c(1.0 / 720.0)));
+    let long = d.abs_gt(SHORT_SERIES_MAX);
+    if T::any(long) {
+        let s_long = d
+            * (one
+                - d2 * c(1.0 / 6.0)
+                    * (one
+                        - d2 * c(1.0 / 20.0)
+                            * (one - d2 * c(1.0 / 42.0) * (one - d2 * c(1.0 / 72.0)))));
+        let omc_long = d2
+            * c(0.5)
+            * (one
+                - d2 * c(1.0 / 12.0)
+                    * (one
+                        - d2 * c(1.0 / 30.0)
+                            * (one - d2 * c(1.0 / 56.0) * (one - d2 * c(1.0 / 90.0)))));
+        s = T::select(long, s_long, s);
+        omc = T::select(long, omc_long, omc);
+    }
     (s, omc)
 }
 
@@ -1075,8 +1088,11 @@ mod tests {
             std::array::from_fn(|i| F64x4(std::array::from_fn(|l| f(l, i))))
         };
         let q0 = lane(&|l, i| Q[i] + 0.3 * l as f64);
+        // offsets of each joint in the short and long series' ranges (in different lanes), and
+        // beyond both (lane 3)
         let q = lane(&|l, i| {
-            Q[i] + 0.3 * l as f64 + 1e-3 * (i as f64 - 2.0) + if l == 3 { 0.1 } else { 0.0 }
+            let offset = 1e-3 * (i as f64 - 2.0) * (1.0 - 0.4 * l as f64);
+            Q[i] + 0.3 * l as f64 + offset + if l == 3 { 0.1 } else { 0.0 }
         });
         let qd = lane(&|l, i| QD[i] * (1.0 - 0.2 * l as f64));
         let tau = lane(&|l, i| [0.5, 27.0, 7.0, 0.1, -0.2][i] + l as f64);
@@ -1164,8 +1180,9 @@ mod tests {
         for k in 0..2000 {
             let x = k as f64;
             let q0: [f64; 5] = std::array::from_fn(|i| 6.0 * ((x * 0.37 + i as f64) * 1.3).sin());
-            // offsets inside and outside the series' range
-            let dq: [f64; 5] = std::array::from_fn(|i| 0.03 * ((x * 0.11 + i as f64) * 2.1).cos());
+            // offsets in the short series' range, the long one's, and beyond both
+            let scale = [1e-4, 3e-3, 0.03][k % 3];
+            let dq: [f64; 5] = std::array::from_fn(|i| scale * ((x * 0.11 + i as f64) * 2.1).cos());
             let q: [f64; 5] = std::array::from_fn(|i| q0[i] + dq[i]);
             d.update_rotations(js, &q0);
             let base = d.sin_cos::<5>();
