@@ -775,9 +775,9 @@ impl Simulation {
         locked.fill(false);
         let t = self.t;
         // 1. locks active now (faults and brakes)
-        locked[..n].copy_from_slice(&self.brakes);
+        locked[..n].copy_from_slice(&self.brakes[..n]);
         faults::jammed(&self.cfg.faults, t, &mut locked[..n]);
-        if locked[..n] != self.locked_prev[..] {
+        if locked[..n] != self.locked_prev[..n] {
             self.apply_locks(&locked[..n])?;
         }
         // 2. measurement
@@ -840,7 +840,7 @@ impl Simulation {
             tau_cmd[i] = res_model.joints[i].torque_per_volt() * v_cmd[i];
         }
         // 5. generalized momentum at (y, q̂̇), excluded sensors replaced by estimates
-        self.y_res.copy_from_slice(&self.y);
+        self.y_res[..n].copy_from_slice(&self.y[..n]);
         for i in 0..n {
             if self.excluded[i] {
                 self.y_res[i] = self.y_hat[i];
@@ -1005,7 +1005,7 @@ impl Simulation {
                 self.x[n + i] = 0.0;
             }
         }
-        if self.x.iter().any(|v| !v.is_finite()) {
+        if self.x[..2 * n].iter().any(|v| !v.is_finite()) {
             return Err(SimError::NonFinite(t));
         }
         self.step += 1;
