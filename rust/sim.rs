@@ -762,6 +762,11 @@ impl Simulation {
         &mut self,
         st: &mut StepState,
     ) -> Result<(), SimError> {
+        debug_assert_eq!(
+            N,
+            self.n(),
+            "the step is compiled for the model's joint count"
+        );
         let n = N;
         let StepState {
             v_cmd,
@@ -855,6 +860,11 @@ impl Simulation {
     /// decision, the record (or peaks) and the linear observer's update.
     #[inline(always)]
     pub(crate) fn step_decide<const N: usize>(&mut self, st: &mut StepState, rec: &mut Record) {
+        debug_assert_eq!(
+            N,
+            self.n(),
+            "the step is compiled for the model's joint count"
+        );
         let n = N;
         let h = self.cfg.dt;
         let every = self.cfg.record_every;
