@@ -27,30 +27,21 @@ import subprocess
 import sys
 import tempfile
 
-DT = 1e-4
+import numpy as np
+from bench_closed_loop import DT, faultarm_run  # the scenario, as that bench runs it
+
+import faultarm
+from faultarm.design import design
+from faultarm.simulate import Residuals, Sensors
 
 
 def run_scenario(horizon: float) -> None:
     """The scenario's loop for `horizon` seconds (the child run under callgrind)."""
-    import numpy as np
-
-    import faultarm
-    from faultarm.design import design
-    from faultarm.simulate import ClosedLoop, Fault, Residuals, Sensors
-
     robot = faultarm.Robot.load("paper5")
     q_e = robot.configurations["operating_point"]
     x0 = np.concatenate([robot.configurations["home"], np.zeros(robot.n)])
     d = design(robot, q_e, dt=DT)
-    loop = ClosedLoop(
-        robot,
-        d,
-        x0,
-        faults=[Fault("amplifier_saturation", 3, 3.0, 5.0)],
-        residuals=Residuals(),
-        sensors=Sensors.encoders(robot),
-    )
-    loop.run(horizon)
+    faultarm_run(robot, d, x0, horizon, Sensors.encoders(robot), Residuals())
 
 
 def callgrind(horizon: float, out: str) -> int:
