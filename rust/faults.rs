@@ -22,7 +22,91 @@ pub enum FaultKind {
     JointLocked,
 }
 
+/// One fault model as the core knows it: its name, the class of component it hits, and the
+/// name and SI unit of its one parameter (`None`: the model has no parameter).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FaultModelInfo {
+    pub name: &'static str,
+    pub class: &'static str,
+    pub parameter: Option<&'static str>,
+    pub unit: Option<&'static str>,
+}
+
+/// The fault models of the core, in a fixed order: the one list every other layer reads
+/// (the Python registry `faultarm.faults` is checked against it).
+pub const FAULT_MODELS: [FaultModelInfo; 7] = [
+    FaultModelInfo {
+        name: "sensor_offset",
+        class: "sensor",
+        parameter: Some("offset"),
+        unit: Some("rad"),
+    },
+    FaultModelInfo {
+        name: "sensor_drift",
+        class: "sensor",
+        parameter: Some("rate"),
+        unit: Some("rad/s"),
+    },
+    FaultModelInfo {
+        name: "sensor_stuck",
+        class: "sensor",
+        parameter: None,
+        unit: None,
+    },
+    FaultModelInfo {
+        name: "actuator_torque",
+        class: "actuator",
+        parameter: Some("torque"),
+        unit: Some("N m"),
+    },
+    FaultModelInfo {
+        name: "amplifier_saturation",
+        class: "actuator",
+        parameter: Some("voltage"),
+        unit: Some("V"),
+    },
+    FaultModelInfo {
+        name: "actuator_effectiveness",
+        class: "actuator",
+        parameter: Some("factor"),
+        unit: Some("1"),
+    },
+    FaultModelInfo {
+        name: "joint_locked",
+        class: "actuator",
+        parameter: None,
+        unit: None,
+    },
+];
+
 impl FaultKind {
+    /// The fault model `name` with parameter `value` (ignored by the models without one).
+    pub fn from_name(name: &str, value: f64) -> Option<FaultKind> {
+        Some(match name {
+            "sensor_offset" => FaultKind::SensorOffset(value),
+            "sensor_drift" => FaultKind::SensorDrift(value),
+            "sensor_stuck" => FaultKind::SensorStuck,
+            "actuator_torque" => FaultKind::ActuatorTorque(value),
+            "amplifier_saturation" => FaultKind::AmplifierSaturation(value),
+            "actuator_effectiveness" => FaultKind::ActuatorEffectiveness(value),
+            "joint_locked" => FaultKind::JointLocked,
+            _ => return None,
+        })
+    }
+
+    /// The name of this fault model in [`FAULT_MODELS`].
+    pub fn name(&self) -> &'static str {
+        match self {
+            FaultKind::SensorOffset(_) => "sensor_offset",
+            FaultKind::SensorDrift(_) => "sensor_drift",
+            FaultKind::SensorStuck => "sensor_stuck",
+            FaultKind::ActuatorTorque(_) => "actuator_torque",
+            FaultKind::AmplifierSaturation(_) => "amplifier_saturation",
+            FaultKind::ActuatorEffectiveness(_) => "actuator_effectiveness",
+            FaultKind::JointLocked => "joint_locked",
+        }
+    }
+
     pub fn is_sensor(&self) -> bool {
         matches!(
             self,
@@ -95,5 +179,26 @@ pub fn jammed(faults: &[Fault], t: f64, locked: &mut [bool]) {
         if matches!(f.kind, FaultKind::JointLocked) {
             locked[f.joint] = true;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_listed_model_round_trips_through_its_name() {
+        for info in FAULT_MODELS {
+            let k = FaultKind::from_name(info.name, 0.25).expect(info.name);
+            assert_eq!(k.name(), info.name);
+            assert_eq!(k.is_sensor(), info.class == "sensor", "{}", info.name);
+            assert_eq!(
+                info.parameter.is_some(),
+                info.unit.is_some(),
+                "{}",
+                info.name
+            );
+        }
+        assert!(FaultKind::from_name("sensor_offst", 0.0).is_none());
     }
 }

@@ -354,11 +354,28 @@ impl PyRobot {
     }
 }
 
+/// The core's fault models: (name, class, parameter name or None, SI unit or None), in the
+/// core's order.
+#[pyfunction]
+#[allow(clippy::type_complexity)]
+fn fault_kinds() -> Vec<(
+    &'static str,
+    &'static str,
+    Option<&'static str>,
+    Option<&'static str>,
+)> {
+    crate::faults::FAULT_MODELS
+        .iter()
+        .map(|m| (m.name, m.class, m.parameter, m.unit))
+        .collect()
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyRobot>()?;
     m.add_class::<PySimulation>()?;
     m.add_function(wrap_pyfunction!(run_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(fault_kinds, m)?)?;
     m.add("RobotFileError", m.py().get_type::<RobotFileError>())?;
     m.add("SimulationError", m.py().get_type::<SimulationError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
@@ -510,20 +527,9 @@ fn fault_from(item: &Bound<'_, PyAny>, k: usize) -> PyResult<Fault> {
                 "faults[{k}]: expected (kind, joint0, onset, end, value)"
             ))
         })?;
-    let kind = match kind.as_str() {
-        "sensor_offset" => FaultKind::SensorOffset(value),
-        "sensor_drift" => FaultKind::SensorDrift(value),
-        "sensor_stuck" => FaultKind::SensorStuck,
-        "actuator_torque" => FaultKind::ActuatorTorque(value),
-        "amplifier_saturation" => FaultKind::AmplifierSaturation(value),
-        "actuator_effectiveness" => FaultKind::ActuatorEffectiveness(value),
-        "joint_locked" => FaultKind::JointLocked,
-        other => {
-            return Err(PyValueError::new_err(format!(
-                "faults[{k}]: unknown fault kind `{other}`"
-            )))
-        }
-    };
+    let kind = FaultKind::from_name(&kind, value).ok_or_else(|| {
+        PyValueError::new_err(format!("faults[{k}]: unknown fault kind `{kind}`"))
+    })?;
     if !value.is_finite() {
         return Err(PyValueError::new_err(format!(
             "faults[{k}]: value is not finite"

@@ -20,84 +20,8 @@ import numpy as np
 from faultarm import _core
 from faultarm.design import Design
 from faultarm.errors import ScenarioError
+from faultarm.faults import ACTUATOR_FAULTS, FAULT_MODELS, SENSOR_FAULTS, Fault  # noqa: F401 (re-exported)
 from faultarm.robot import Robot
-
-#: Fault models of the simulator and the name of their parameter (None: no parameter).
-FAULT_MODELS: dict[str, str | None] = {
-    "sensor_offset": "offset",  # rad: y = q + offset
-    "sensor_drift": "rate",  # rad/s: y = q + rate (t − onset)
-    "sensor_stuck": None,  # y holds its value at the onset
-    "actuator_torque": "torque",  # N m, additive joint torque (the paper's Kd fd)
-    "amplifier_saturation": "voltage",  # V delivered whatever is asked (fd = B(q)(v_sat − v))
-    "actuator_effectiveness": "factor",  # applied voltage = factor × commanded
-    "joint_locked": None,  # jam: velocity held at zero, reaction absorbed
-}
-SENSOR_FAULTS = ("sensor_offset", "sensor_drift", "sensor_stuck")
-ACTUATOR_FAULTS = (
-    "actuator_torque",
-    "amplifier_saturation",
-    "actuator_effectiveness",
-    "joint_locked",
-)
-
-
-@dataclass(frozen=True)
-class Fault:
-    """A fault on one joint (1-based) over [onset, end) (s).
-
-    ``value`` is the fault model's parameter (see :data:`FAULT_MODELS`): offset (rad), rate
-    (rad/s), torque (N m), voltage (V) or factor; unused for ``sensor_stuck`` and
-    ``joint_locked``.
-    """
-
-    kind: str
-    joint: int
-    onset: float
-    value: float = 0.0
-    end: float = math.inf
-
-    def __post_init__(self):
-        if self.kind not in FAULT_MODELS:
-            raise ScenarioError(
-                f"fault: unknown kind {self.kind!r}; known: {', '.join(FAULT_MODELS)}"
-            )
-        if not isinstance(self.joint, (int, np.integer)) or isinstance(self.joint, bool):
-            raise ScenarioError(
-                f"fault {self.kind}: joint must be an integer (1-based), got {self.joint!r}"
-            )
-        for name in ("onset", "value"):
-            v = getattr(self, name)
-            if not np.isfinite(v):
-                raise ScenarioError(
-                    f"fault {self.kind} on joint {self.joint}: {name} must be finite, got {v}"
-                )
-        if not self.end > self.onset:
-            raise ScenarioError(f"fault {self.kind} on joint {self.joint}: end must be after onset")
-        if self.kind == "actuator_effectiveness" and not 0.0 <= self.value <= 1.0:
-            raise ScenarioError(
-                f"fault actuator_effectiveness on joint {self.joint}: factor must be in [0, 1], got {self.value}"
-            )
-
-    @property
-    def fault_class(self) -> str:
-        return "sensor" if self.kind in SENSOR_FAULTS else "actuator"
-
-    def check(self, n: int) -> None:
-        """Raise ScenarioError unless the joint exists on an n-joint arm."""
-        if not 1 <= self.joint <= n:
-            raise ScenarioError(
-                f"fault {self.kind}: joint {self.joint} does not exist on a {n}-joint arm (joints are 1..{n})"
-            )
-
-    def to_core(self) -> tuple[str, int, float, float, float]:
-        """(kind, 0-based joint, onset, end, value) as the core takes it."""
-        return (
-            self.kind,
-            int(self.joint) - 1,
-            float(self.onset),
-            float(self.end),
-            float(self.value),
-        )
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,57 @@
+"""The fault registry (faultarm.faults) against the core's own list of fault models."""
+
+import math
+
+import pytest
+
+from faultarm import _core
+from faultarm.errors import ScenarioError
+from faultarm.faults import (
+    ACTUATOR_FAULTS,
+    FAULT_MODELS,
+    SENSOR_FAULTS,
+    Fault,
+    fault_class,
+    fault_model,
+)
+
+
+def test_registry_is_the_cores_list_in_the_cores_order():
+    core = _core.fault_kinds()
+    assert [k for k, *_ in core] == list(FAULT_MODELS)
+    for kind, cls, parameter, unit in core:
+        m = FAULT_MODELS[kind]
+        assert (m.kind, m.fault_class, m.parameter, m.unit) == (kind, cls, parameter, unit)
+
+
+def test_classes_partition_the_models():
+    assert set(SENSOR_FAULTS) | set(ACTUATOR_FAULTS) == set(FAULT_MODELS)
+    assert not set(SENSOR_FAULTS) & set(ACTUATOR_FAULTS)
+    assert all(fault_class(k) == "sensor" for k in SENSOR_FAULTS)
+    assert all(fault_class(k) == "actuator" for k in ACTUATOR_FAULTS)
+
+
+@pytest.mark.parametrize("kind", list(FAULT_MODELS))
+def test_file_keys_say_their_unit(kind):
+    m = FAULT_MODELS[kind]
+    # a parameter has a file key exactly when it has a unit; keys in degrees say so and scale by pi/180
+    assert (m.parameter is None) == (m.file_key is None) == (m.unit is None)
+    if m.file_key is not None and m.file_key.endswith(("_deg", "_deg_per_s")):
+        assert m.file_scale == math.pi / 180 and m.unit in ("rad", "rad/s")
+    elif m.file_key is not None:
+        assert m.file_scale == 1.0
+    assert m.nominal >= 0.0 and (m.parameter is not None or m.nominal == 0.0)
+
+
+def test_every_model_builds_a_fault_in_the_cores_form():
+    # (kind, 0-based joint, onset, end, value): what rust/python.rs reads
+    for kind, m in FAULT_MODELS.items():
+        f = Fault(kind, 1, 0.1, m.nominal)
+        assert f.to_core()[0] == kind and f.fault_class == m.fault_class
+
+
+def test_unknown_kind_names_the_known_ones():
+    with pytest.raises(ScenarioError, match="known: sensor_offset, sensor_drift"):
+        fault_model("sensor_ofset")
+    with pytest.raises(ScenarioError, match="unknown kind 'jam'"):
+        Fault("jam", 1, 0.0)
