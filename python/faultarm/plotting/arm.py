@@ -1,155 +1,27 @@
-"""Figures of faultarm: the arm (configurations, reduced workspace) and simulation results
-(residuals as the paper's Fig. 3, joint trajectories and voltages).
+"""The arm drawn at a configuration: 3D stick figure with joint frames, side view in the arm
+plane, overlays of alternative configurations (the paper's Fig. 1 and Fig. 4).
 
-Every function builds a :class:`matplotlib.figure.Figure` directly (no ``pyplot``, no global
-state, safe with the Agg backend and in worker processes) and returns it; save it with
-``fig.savefig("arm.png", dpi=150)``, or let a notebook display it. Functions that take an
-``ax`` draw into that axes instead and return its figure. The figures draw results; the
-numbers come from :mod:`faultarm.kinematics` and the robot's forward kinematics.
-
-Lengths are metres, angles radians in the arguments and degrees in the labels.
+The numbers come from the robot's forward kinematics and :mod:`faultarm.kinematics`; these
+functions only draw them.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 from matplotlib.figure import Figure
 
-from faultarm.kinematics import (
-    IKSolution,
-    OperatingPoint,
-    PaperLockedJoint3Case,
-    WorkspaceSlice,
-    arm_plane_coordinates,
-)
-from faultarm.robot import Robot
+from faultarm.kinematics import arm_plane_coordinates
+from faultarm.plotting._axes import axes_2d, axes_3d, equal_3d
 
-__all__ = [
-    "plot_arm",
-    "plot_arm_3d",
-    "plot_arm_side",
-    "plot_configuration_overlay",
-    "plot_operating_point",
-    "plot_locked_case",
-    "plot_reduced_workspace",
-    "residual_figure",
-    "trajectory_figure",
-]
-
-_RESIDUAL_UNITS = {
-    "r_luenberger": ("paper's residual y − ŷ", "rad"),
-    "r_momentum": ("momentum residual", "N m"),
-    "r_innovation": ("nonlinear-observer innovation", "rad"),
-    "r_bank": ("observer-bank residual", "rad"),
-}
-
-
-def residual_figure(
-    result,
-    *,
-    residual: str = "r_luenberger",
-    joints: Sequence[int] | None = None,
-    threshold=None,
-    onset: float | None = None,
-    title: str | None = None,
-    ax=None,
-):
-    """Residuals against time (the paper's Fig. 3): one line per joint (1-based labels), the
-    threshold, the fault onset and the detection marked.
-
-    Parameters
-    ----------
-    result : SimulationResult.
-    residual : which residual array of the result to draw.
-    joints : joints to draw (1-based), default all.
-    threshold : scalar or (n,) threshold drawn as dashed lines (same units).
-    onset : fault onset (s) to mark.
-    """
-    r = getattr(result, residual)
-    if r is None:
-        raise ValueError(f"residual_figure: the result has no {residual}")
-    if ax is None:
-        fig = Figure(figsize=(7.5, 4.0), layout="constrained")
-        ax = fig.add_subplot()
-    else:
-        fig = ax.figure
-    name, unit = _RESIDUAL_UNITS.get(residual, (residual, ""))
-    n = r.shape[1]
-    sel = range(1, n + 1) if joints is None else joints
-    thr = None if threshold is None else np.broadcast_to(np.asarray(threshold, dtype=float), (n,))
-    for j in sel:
-        line = ax.plot(result.t, r[:, j - 1], lw=1.0, label=f"joint {j}")[0]
-        if thr is not None:
-            ax.axhline(thr[j - 1], color=line.get_color(), ls="--", lw=0.7)
-            ax.axhline(-thr[j - 1], color=line.get_color(), ls="--", lw=0.7)
-    if onset is not None:
-        ax.axvline(onset, color="k", ls=":", lw=1.0, label=f"fault onset {onset:g} s")
-    det = getattr(result, "detection", None)
-    if det is not None:
-        ax.axvline(
-            det.t,
-            color="tab:red",
-            lw=1.0,
-            label=f"detected {det.t:.4f} s ({det.kind}, joint {det.joint})",
-        )
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel(f"{name} ({unit})")
-    ax.set_title(title or f"{name[0].upper()}{name[1:]} against time")
-    ax.legend(fontsize=7, ncol=2, loc="upper left")
-    ax.grid(alpha=0.3)
-    return fig
-
-
-def trajectory_figure(result, *, title: str | None = None, q_ref=None):
-    """Joint positions (deg) and applied voltages (V) against time, one line per joint."""
-    fig = Figure(figsize=(7.5, 6.0), layout="constrained")
-    ax1, ax2 = fig.subplots(2, 1, sharex=True)
-    n = result.q.shape[1]
-    for j in range(n):
-        line = ax1.plot(result.t, np.degrees(result.q[:, j]), lw=1.0, label=f"q{j + 1}")[0]
-        if q_ref is not None:
-            ax1.axhline(math.degrees(q_ref[j]), color=line.get_color(), ls=":", lw=0.7)
-        ax2.plot(result.t, result.v_applied[:, j], lw=1.0, label=f"v{j + 1}")
-    ax1.set_ylabel("joint angle (deg)")
-    ax2.set_ylabel("applied voltage (V)")
-    ax2.set_xlabel("t (s)")
-    ax1.legend(fontsize=7, ncol=5)
-    ax2.legend(fontsize=7, ncol=5)
-    for a in (ax1, ax2):
-        a.grid(alpha=0.3)
-    ax1.set_title(title or "Joint trajectories and voltages")
-    return fig
-
+if TYPE_CHECKING:
+    from faultarm.kinematics import IKSolution, OperatingPoint, PaperLockedJoint3Case
+    from faultarm.robot import Robot
 
 _FRAME_COLORS = ("tab:red", "tab:green", "tab:blue")
-
-
-def _axes_3d(ax, fig_size=(6.0, 5.5)):
-    if ax is None:
-        fig = Figure(figsize=fig_size, layout="constrained")
-        ax = fig.add_subplot(projection="3d")
-    return ax.figure, ax
-
-
-def _axes_2d(ax, fig_size=(6.0, 5.0)):
-    if ax is None:
-        fig = Figure(figsize=fig_size, layout="constrained")
-        ax = fig.add_subplot()
-    return ax.figure, ax
-
-
-def _equal_3d(ax, pts: np.ndarray) -> None:
-    lo = pts.min(axis=0)
-    hi = pts.max(axis=0)
-    c = 0.5 * (lo + hi)
-    r = 0.5 * max(float((hi - lo).max()), 0.2) * 1.1
-    ax.set_xlim(c[0] - r, c[0] + r)
-    ax.set_ylim(c[1] - r, c[1] + r)
-    ax.set_zlim(max(c[2] - r, min(0.0, lo[2])), c[2] + r)
-    ax.set_box_aspect((1, 1, (ax.get_zlim()[1] - ax.get_zlim()[0]) / (2 * r)))
 
 
 def plot_arm_3d(
@@ -187,7 +59,7 @@ def plot_arm_3d(
     -------
     matplotlib.figure.Figure
     """
-    fig, ax = _axes_3d(ax)
+    fig, ax = axes_3d(ax)
     q = np.asarray(q, dtype=float)
     f = robot.frames(q)
     pts = np.vstack([np.zeros(3), f[:, :3, 3]])
@@ -231,7 +103,7 @@ def plot_arm_3d(
     # keep every drawn point on the axes so overlays share one equal-aspect box
     prev = getattr(ax, "_faultarm_points", np.zeros((1, 3)))
     ax._faultarm_points = np.vstack([prev, *allp])
-    _equal_3d(ax, ax._faultarm_points)
+    equal_3d(ax, ax._faultarm_points)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_zlabel("z (m)")
@@ -264,7 +136,7 @@ def plot_arm_side(
     -------
     matplotlib.figure.Figure
     """
-    fig, ax = _axes_2d(ax)
+    fig, ax = axes_2d(ax)
     q = np.asarray(q, dtype=float)
     uv, origin, d = arm_plane_coordinates(robot, q)
     T = robot.fk(q)
@@ -436,48 +308,3 @@ def plot_locked_case(
         or "Alternative configuration, joint 3 locked at "
         f"{math.degrees(case.ours.locked.get(3, 0.0)):.0f}°",
     )
-
-
-def plot_reduced_workspace(ws: WorkspaceSlice, *, ax=None, target=None, title: str | None = None):
-    """The reduced workspace in the arm plane against the healthy one.
-
-    Parameters
-    ----------
-    ws : WorkspaceSlice
-        From :func:`faultarm.kinematics.reduced_workspace`.
-    target : (float, float), optional
-        A point (radial distance, height) (m) to mark.
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-        Healthy set light grey, reduced set blue, areas in the legend.
-    """
-    fig, ax = _axes_2d(ax, (6.5, 6.0))
-    ext = ws.extent
-    img = np.zeros(ws.healthy.shape + (4,))
-    img[ws.healthy] = (0.75, 0.75, 0.75, 1.0)
-    img[ws.reduced] = (0.20, 0.40, 0.80, 1.0)
-    ax.imshow(img, origin="lower", extent=ext, interpolation="nearest")
-    from matplotlib.patches import Patch
-
-    lk = ", ".join(f"joint {j} at {math.degrees(a):.1f}°" for j, a in ws.locked.items())
-    handles = [
-        Patch(color=(0.75, 0.75, 0.75), label=f"healthy: {ws.healthy_area:.3f} m²"),
-        Patch(
-            color=(0.20, 0.40, 0.80),
-            label=f"{lk or 'reduced'}: {ws.reduced_area:.3f} m² ({100 * ws.area_ratio:.0f} %)",
-        ),
-    ]
-    (sh,) = ax.plot([ws.shoulder[0]], [ws.shoulder[1]], "ko", ms=5, label="joint 2")
-    handles.append(sh)
-    if target is not None:
-        (tg,) = ax.plot([target[0]], [target[1]], "rx", ms=10, mew=2, label="target")
-        handles.append(tg)
-    ax.axhline(0.0, color="0.4", lw=1)
-    ax.set_xlabel("radial distance in the arm plane (m)")
-    ax.set_ylabel("height (m)")
-    ax.set_aspect("equal")
-    ax.legend(handles=handles, loc="lower left", fontsize=8)
-    ax.set_title(title or f"Reduced workspace (pitch free, cell {ws.cell * 100:.0f} cm)")
-    return fig
