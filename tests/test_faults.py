@@ -6,6 +6,7 @@ import pytest
 
 from faultarm import _core
 from faultarm.errors import ScenarioError
+from faultarm.fdi.signatures import EQUIVALENT_INPUT
 from faultarm.faults import (
     ACTUATOR_FAULTS,
     FAULT_MODELS,
@@ -55,3 +56,10 @@ def test_unknown_kind_names_the_known_ones():
         fault_model("sensor_ofset")
     with pytest.raises(ScenarioError, match="unknown kind 'jam'"):
         Fault("jam", 1, 0.0)
+
+
+def test_every_model_has_its_equivalent_input_in_the_signature_table():
+    assert set(EQUIVALENT_INPUT) == set(FAULT_MODELS)
+    # the class follows from the form: measurement faults are output steps or ramps
+    for kind, (form, _) in EQUIVALENT_INPUT.items():
+        assert (form.startswith("output")) == (FAULT_MODELS[kind].fault_class == "sensor"), kind

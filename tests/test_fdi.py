@@ -9,7 +9,7 @@ Two trajectories:
   the transient (a stuck encoder or a jam needs motion to be observable).
 
 Isolation is scored twice: the Rust core's decision (``rust/decision.rs``, what campaigns
-measure), and the rule proposed for it (:func:`faultarm.fdi.proposed_isolation`, run on the
+measure), and the rule proposed for it (``tests/isolation_oracle.py``, run on the
 recorded residuals). Pairs that genuinely fail are marked ``xfail(strict=True)`` with the
 reason, so a fix in the core turns them into XPASS failures and the marks must go.
 """
@@ -19,6 +19,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from isolation_oracle import proposed_isolation
 
 from faultarm.fdi import (
     DETECTION_FAMILIES,
@@ -28,7 +29,6 @@ from faultarm.fdi import (
     expected_isolation,
     isolation_table,
     nominal_fault,
-    proposed_isolation,
     simulated_signatures,
     structural_signatures,
 )

@@ -1,0 +1,279 @@
+"""The signature table: which residual channel answers which fault, predicted and measured.
+
+:func:`structural_signatures` predicts, from the structure of each generator linearized at the
+state of the fault onset, the peak response of every residual channel to each fault over a
+window, divided by its threshold; :func:`simulated_signatures` measures the same ratios in the
+closed loop (one deterministic seeded run per fault); :meth:`SignatureTable.agreement`
+compares them. Structure used (fault on joint j, M the mass matrix with rotors, G = ∂g/∂q):
+
+========================  ===============================  =======================  ==================
+fault                     momentum channel k               innovation channel k     bank channel k
+========================  ===============================  =======================  ==================
+actuator torque f         f (1 − e^(−K_O W)) if k = j      (M⁻¹)_kj f / ω²          (M⁻¹)_kj f / ω_s²
+                          (decoupled: 0 for k ≠ j)         (small, coupled)         (coupled)
+sensor offset δ           K_O |M_kj| δ ω / e + |G_kj| δ    δ if k = j               δ if k = j
+                          + K_O |∂M_jj/∂q_k| δ² ω / 8
+sensor drift ρ            K_O |M_kj| ρ                     ρ / (e ω) if k = j       ρ W if k = j
+========================  ===============================  =======================  ==================
+
+Amplifier saturation and loss of effectiveness are torque faults of size
+``torque_per_volt × (v_sat − v)`` and ``(factor − 1) × torque_per_volt × v`` at the onset's
+command v; a stuck encoder in motion is a drift of rate −q̇_j; a jam in motion is an actuator
+fault: the plastic impulse ``λ = q̇_j / (M⁻¹)_jj`` along e_j (momentum K_O λ on channel j only)
+followed by the constraint torque. Faults that need motion (stuck encoder, jam) or a non-zero
+command (loss of effectiveness) are invisible at rest. Every fault model of the registry
+(:data:`faultarm.faults.FAULT_MODELS`) has its equivalent input in :data:`EQUIVALENT_INPUT`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from faultarm.faults import FAULT_MODELS, Fault
+from faultarm.fdi.setup import FDISetup, OnsetState, onset_state
+from faultarm.fdi.thresholds import DETECTION_FAMILIES, Thresholds
+
+
+def _equal(value, qd, v, tpv):
+    return value
+
+
+#: The equivalent input of each fault model on its joint j, as (form, size(value, q̇_j, v_j,
+#: torque_per_volt_j)): ``"torque"`` an unknown joint torque of that size (N m),
+#: ``"impulse"`` the plastic impulse that stops a joint moving at that velocity, ``"output_step"``
+#: a measurement step (rad), ``"output_ramp"`` a measurement ramp of that rate (rad/s). One entry
+#: per model of the registry (a test checks it).
+EQUIVALENT_INPUT: dict[str, tuple[str, Any]] = {
+    "sensor_offset": ("output_step", _equal),
+    "sensor_drift": ("output_ramp", _equal),
+    "sensor_stuck": ("output_ramp", lambda value, qd, v, tpv: -qd),
+    "actuator_torque": ("torque", _equal),
+    "amplifier_saturation": ("torque", lambda value, qd, v, tpv: tpv * (value - v)),
+    "actuator_effectiveness": ("torque", lambda value, qd, v, tpv: (value - 1.0) * tpv * v),
+    "joint_locked": ("impulse", lambda value, qd, v, tpv: qd),
+}
+
+
+@dataclass(frozen=True)
+class SignatureTable:
+    """Peak response of every residual channel to each fault over a window after its onset,
+    divided by the channel's threshold.
+
+    Attributes
+    ----------
+    faults : (fault model, joint 1-based, magnitude) per row.
+    columns : (family, joint 1-based) per column.
+    ratio : (rows, columns) peak |r| / threshold.
+    onset, window : onset time and window length (s).
+    source : ``"structure"`` (predicted) or ``"simulation"`` (measured).
+    """
+
+    faults: tuple[tuple[str, int, float], ...]
+    columns: tuple[tuple[str, int], ...]
+    ratio: np.ndarray
+    onset: float
+    window: float
+    source: str
+
+    def signature(self, level: float = 1.0) -> np.ndarray:
+        """Boolean table: which channel crosses its threshold (× ``level``) for which fault."""
+        return self.ratio > level
+
+    def row(self, kind: str, joint: int) -> dict[tuple[str, int], float]:
+        """The signature of the fault ``kind`` on ``joint`` (1-based): (family, channel) -> ratio."""
+        for i, (k, j, _) in enumerate(self.faults):
+            if k == kind and j == joint:
+                return dict(zip(self.columns, self.ratio[i], strict=True))
+        raise KeyError((kind, joint))
+
+    def to_records(self) -> list[dict]:
+        """The table as a list of dicts, one per (fault, joint, family, channel)."""
+        out = []
+        for i, (k, j, v) in enumerate(self.faults):
+            rec: dict[str, Any] = {"fault_model": k, "joint": j, "value": v}
+            for c, (fam, ch) in enumerate(self.columns):
+                rec[f"{fam}_{ch}"] = float(self.ratio[i, c])
+            out.append(rec)
+        return out
+
+    def to_dataframe(self):
+        """The table as a pandas DataFrame (pandas optional)."""
+        import pandas as pd  # optional dependency
+
+        return pd.DataFrame.from_records(self.to_records()).set_index(["fault_model", "joint"])
+
+    def to_markdown(self, level: float = 1.0) -> str:
+        """The binary table: ``X`` where the channel crosses, ``.`` elsewhere."""
+        fams = list(dict.fromkeys(f for f, _ in self.columns))
+        head = "| fault | joint | " + " | ".join(fams) + " |"
+        sep = "|---|---|" + "---|" * len(fams)
+        lines = [head, sep]
+        sig = self.signature(level)
+        for i, (k, j, _) in enumerate(self.faults):
+            cells = []
+            for fam in fams:
+                idx = [c for c, (f, _) in enumerate(self.columns) if f == fam]
+                cells.append("".join("X" if sig[i, c] else "." for c in idx))
+            lines.append(f"| {k} | {j} | " + " | ".join(cells) + " |")
+        return "\n".join(lines)
+
+    def agreement(self, measured: SignatureTable, decisive: float = 4.0) -> dict[str, Any]:
+        """Check ``measured`` against this (predicted) table where the prediction is decisive:
+        a predicted ratio ≥ ``decisive`` must be measured above 1, a predicted ratio ≤
+        1/``decisive`` must be measured below 1; ratios in between are not judged.
+
+        Returns ``{"checked", "agree", "disagreements": [(fault model, joint, family,
+        channel, predicted, measured)]}``.
+        """
+        if measured.columns != self.columns:
+            raise ValueError("agreement: the tables have different columns")
+        rows_m = {(k, j): i for i, (k, j, _) in enumerate(measured.faults)}
+        checked = agree = 0
+        bad = []
+        for i, (k, j, _) in enumerate(self.faults):
+            if (k, j) not in rows_m:
+                continue
+            mi = rows_m[(k, j)]
+            for c, (fam, ch) in enumerate(self.columns):
+                p, m = float(self.ratio[i, c]), float(measured.ratio[mi, c])
+                if p >= decisive:
+                    ok = m > 1.0
+                elif p <= 1.0 / decisive:
+                    ok = m < 1.0
+                else:
+                    continue
+                checked += 1
+                agree += ok
+                if not ok:
+                    bad.append((k, j, fam, ch, p, m))
+        return {"checked": checked, "agree": agree, "disagreements": bad}
+
+
+def _faults_grid(
+    kinds: Sequence[str], joints: Sequence[int], magnitudes: Mapping[str, float] | None
+) -> list[tuple[str, int, float]]:
+    mags = {k: m.nominal for k, m in FAULT_MODELS.items()}
+    mags.update(magnitudes or {})
+    return [(k, int(j), float(mags[k])) for k in kinds for j in joints]
+
+
+def _columns(families: Sequence[str], n: int) -> tuple[tuple[str, int], ...]:
+    return tuple((f, j) for f in families for j in range(1, n + 1))
+
+
+def _step2(omega: float, t: float) -> float:
+    """Unit-step response of ω²/(s + ω)² at t."""
+    return 1.0 - (1.0 + omega * t) * math.exp(-omega * t)
+
+
+def _ramp_peak(omega: float, window: float) -> float:
+    """max over [0, W] of t e^(−ω t) (response of 1/(s + ω)² to a unit impulse)."""
+    t = min(window, 1.0 / omega)
+    return t * math.exp(-omega * t)
+
+
+def structural_signatures(
+    setup: FDISetup,
+    thresholds: Thresholds,
+    *,
+    onset: float = 3.0,
+    window: float = 0.02,
+    kinds: Sequence[str] = tuple(FAULT_MODELS),
+    joints: Sequence[int] | None = None,
+    magnitudes: Mapping[str, float] | None = None,
+    families: Sequence[str] = DETECTION_FAMILIES,
+    state: OnsetState | None = None,
+) -> SignatureTable:
+    """The signature table predicted from the structure of the residual generators.
+
+    Each generator is taken linearized at the closed loop's state at ``onset`` (a fault-free
+    run, :func:`onset_state`), and each fault reduced to its equivalent input (module
+    docstring): an unknown joint torque (actuator faults, a jam as the impulse that stops
+    the joint), or an output step or ramp (sensor faults, a stuck encoder as the ramp −q̇_j t).
+    The peak over ``window`` of each channel's response is divided by its threshold.
+    """
+    res = setup.residuals
+    if res.nonlinear_observer is None or res.momentum_gain is None or res.bank is None:
+        raise ValueError(
+            "structural_signatures: needs the nonlinear observer, momentum residual and bank"
+        )
+    joints = list(range(1, setup.n + 1)) if joints is None else list(joints)
+    st = onset_state(setup, onset) if state is None else state
+    model = setup.residual_model or setup.robot
+    n = setup.n
+    M = model.motor_mass_matrix(st.q)
+    Minv = np.linalg.inv(M)
+    G = np.abs(model.gravity_jacobian(st.q))
+    dM = model.mass_matrix_derivatives(st.q)  # [k, i, j] = ∂H_ij/∂q_k
+    tpv = np.asarray(model.motors.torque_per_volt, dtype=float)
+    ko, w = float(res.momentum_gain), float(res.nonlinear_observer)
+    ws = float(res.bank[1])
+    W = float(window)
+    rows = _faults_grid(kinds, joints, magnitudes)
+    cols = _columns(families, n)
+    out = np.zeros((len(rows), len(cols)))
+    for i, (kind, j1, value) in enumerate(rows):
+        j = j1 - 1
+        resp = {f: np.zeros(n) for f in ("momentum", "innovation", "observer_bank")}
+        form, size = EQUIVALENT_INPUT[kind]
+        x = size(value, st.qd[j], st.v[j], tpv[j])
+        if form == "torque":
+            a = Minv[:, j] * x
+            resp["momentum"][j] = abs(x) * (1.0 - math.exp(-ko * W))
+            resp["innovation"] = np.abs(a) * _step2(w, W) / w**2
+            resp["observer_bank"] = np.abs(a) * _step2(ws, W) / ws**2
+        elif form == "impulse":
+            lam = x / Minv[j, j]
+            dv = Minv[:, j] * lam  # velocity change of every joint at the jam
+            resp["momentum"][j] = ko * abs(lam)
+            resp["innovation"] = np.abs(dv) * _ramp_peak(w, W)
+            resp["observer_bank"] = np.abs(dv) * _ramp_peak(ws, W)
+        elif form == "output_step":
+            # velocity-estimate pulse δ ω² t e^(−ω t): momentum K_O M e_j δ ω / e, its
+            # centrifugal term ½ ∂M_jj/∂q_k ∫ v² dt = ½ ∂M_jj/∂q_k δ² ω / 4, and gravity G δ
+            resp["momentum"] = (
+                ko * np.abs(M[:, j]) * abs(x) * w / math.e
+                + ko * 0.5 * np.abs(dM[:, j, j]) * x**2 * w / 4.0
+                + G[:, j] * abs(x)
+            )
+            resp["innovation"][j] = abs(x)
+            resp["observer_bank"][j] = abs(x)
+        else:  # output_ramp of rate x
+            resp["momentum"] = ko * np.abs(M[:, j]) * abs(x)
+            resp["innovation"][j] = abs(x) * _ramp_peak(w, W)
+            resp["observer_bank"][j] = abs(x) * _ramp_peak(ws, W)
+        for c, (fam, ch) in enumerate(cols):
+            out[i, c] = resp[fam][ch - 1] / thresholds.values[fam][ch - 1]
+    return SignatureTable(tuple(rows), cols, out, float(onset), W, "structure")
+
+
+def simulated_signatures(
+    setup: FDISetup,
+    thresholds: Thresholds,
+    *,
+    onset: float = 3.0,
+    window: float = 0.02,
+    kinds: Sequence[str] = tuple(FAULT_MODELS),
+    joints: Sequence[int] | None = None,
+    magnitudes: Mapping[str, float] | None = None,
+    families: Sequence[str] = DETECTION_FAMILIES,
+    seed: int = 1,
+    threads: int = 0,
+) -> SignatureTable:
+    """The signature table measured in the closed loop: one seeded run per fault, peak |r| of
+    every channel over [onset, onset + window] divided by its threshold."""
+    joints = list(range(1, setup.n + 1)) if joints is None else list(joints)
+    rows = _faults_grid(kinds, joints, magnitudes)
+    cols = _columns(families, setup.n)
+    faults = [Fault(k, j, float(onset), v) for k, j, v in rows]
+    out = setup.run_batch([([f], seed) for f in faults], onset + window, threads=threads)
+    ratio = np.zeros((len(rows), len(cols)))
+    for i, o in enumerate(out):
+        for c, (fam, ch) in enumerate(cols):
+            ratio[i, c] = o["peak_after"][fam][ch - 1] / thresholds.values[fam][ch - 1]
+    return SignatureTable(tuple(rows), cols, ratio, float(onset), float(window), "simulation")
