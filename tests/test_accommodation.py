@@ -411,6 +411,19 @@ def test_supervisor_segmentation_does_not_change_the_trajectory(paper5, sweep_ta
     # no sample repeated or missing between segments
     dt = np.diff(a.result.t)
     assert dt.min() > 0.99e-4 and dt.max() < 1.01e-4
+    # the arrival is the first measured sample within the tolerance since the motion started
+    # (on G1 the quantized measurement crosses the 1 mm several times on arrival)
+    r = a.result
+    for (t0, gi, target), ev in zip(a.targets, a.events("goal_reached"), strict=True):
+        assert ev.goal == gi
+        sel = (r.t >= t0 - 1e-12) & (r.t <= ev.t + 1e-12)
+        err = np.linalg.norm([paper5.position(y) - target for y in r.y[sel]], axis=1)
+        assert err[-1] <= 1e-3 and np.all(err[:-1] > 1e-3)
+    # ... and right after it, out again for a few samples: the case where a rule that looks at
+    # the last sample of each check made the arrival depend on the check times
+    after = r.t > a.events("goal_reached")[1].t
+    err = np.linalg.norm([paper5.position(y) - a.targets[1][2] for y in r.y[after][:20]], axis=1)
+    assert np.any(err > 1e-3)
 
 
 # ============================================================================ checks

@@ -1062,9 +1062,13 @@ class _Supervisor:
 
     # ------------------------------------------------------------- the run
     def reached(self, seg: SimulationResult, target: np.ndarray) -> float | None:
-        """First sample time after which the measured end effector (the estimate for a lost
-        sensor) stays within the tolerance of ``target`` until the end of ``seg``; None if
-        the last sample is outside."""
+        """Time of the first sample of ``seg`` at which the measured end effector (the
+        estimate for a lost sensor) is within the tolerance of ``target``; None if none is.
+
+        The motion's segments are checked in order and the first one with such a sample ends
+        the motion, so the arrival is the first sample within the tolerance since the motion
+        started, whatever ``check_interval`` cuts the motion into (the quantized measurement
+        can cross the tolerance several times on arrival)."""
         if seg.t.size == 0:
             return None
         ys = seg.y.copy()
@@ -1072,12 +1076,10 @@ class _Supervisor:
             ys[:, j - 1] = seg.q_hat[:, j - 1]
         for j, a in self.locked.items():
             ys[:, j - 1] = np.where(seg.locked[:, j - 1] > 0, a, ys[:, j - 1])
-        inside = None
-        for k in range(ys.shape[0] - 1, -1, -1):
-            if np.linalg.norm(self.robot.position(ys[k]) - target) > self.tol:
-                break
-            inside = k
-        return None if inside is None else float(seg.t[inside])
+        for k in range(ys.shape[0]):
+            if np.linalg.norm(self.robot.position(ys[k]) - target) <= self.tol:
+                return float(seg.t[k])
+        return None
 
     def run(self) -> None:
         robot = self.robot
