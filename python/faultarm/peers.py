@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from faultarm.kinematics import _rot_x, _rot_z  # the MDH rotations, written once
+from faultarm.kinematics.geometry import rot_x, rot_z  # the MDH rotations, written once
 from faultarm.robot import Robot
 
 
@@ -31,8 +31,8 @@ def pinocchio_model(robot: Robot, motors: bool = False):
     parent = 0
     for i, j in enumerate(spec["joints"]):
         alpha, theta = np.radians(j["alpha_deg"]), np.radians(j["theta_deg"])
-        rot = _rot_x(alpha) @ _rot_z(theta)
-        pos = _rot_x(alpha) @ np.array([j["d"], 0.0, 0.0]) + rot @ np.array([0.0, 0.0, j["r"]])
+        rot = rot_x(alpha) @ rot_z(theta)
+        pos = rot_x(alpha) @ np.array([j["d"], 0.0, 0.0]) + rot @ np.array([0.0, 0.0, j["r"]])
         jid = model.addJoint(parent, pin.JointModelRZ(), pin.SE3(rot, pos), f"joint{i + 1}")
         link = j["link"]
         inertia = pin.Inertia(link["mass"], np.array(link["com"]), np.array(link["inertia"]))
