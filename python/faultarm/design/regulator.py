@@ -1,230 +1,32 @@
-"""Controller and observer design at an operating point (sections 3.2 and 3.3 of the paper).
+"""The observer-based regulator at an operating point (sections 3.2 and 3.3 of the paper):
+state feedback v = v_e − Kv x̃2 − Kp x̃1 by pole placement, the full-order Luenberger observer
+gain L by pole placement on the dual pair, and the observer's exact discretization at the
+simulation step, bundled as :class:`Design` in the form the Rust core takes.
 
-* :func:`linearize`: the 2n-state model of eq. 3 linearized at the equilibrium E = (x_e, v_e),
-  eq. 5, from the analytic derivatives of the dynamics. At rest the Coriolis term and its
-  derivatives vanish and τ_e = g(q_e), so with M = H(q_e) + Ia N² and D = N² Fv:
-
-  A = [[0, I], [−M⁻¹ ∂g/∂q, −M⁻¹ D]],  B = [[0], [M⁻¹ N Kc K]],  C = [I, 0].
-
-  With joints locked, the same on the free joints only (the reduced arm).
-* :func:`controllability_form`: Luenberger's controllability canonical form and T_c.
-* :func:`design`: state feedback v = v_e − Kv x̃2 − Kp x̃1 by pole placement, and the full-order
-  Luenberger observer gain L by pole placement on the dual pair, both with python-control,
-  and the observer's exact (zero-order-hold) discretization at the simulation step.
+Named ``regulator`` rather than ``design`` so that ``faultarm.design.design`` stays the
+function.
 """
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 
-import control
 import numpy as np
-import scipy.linalg
 
+from faultarm.design.discretization import rk4_amplification, zoh
+from faultarm.design.linearization import Linearization, linearize
+from faultarm.design.observer import observer_gain
+from faultarm.design.placement import place
 from faultarm.errors import DesignError
 from faultarm.robot import Robot
 
 #: Default closed-loop poles (1/s) of the state feedback: ten distinct real poles from −7 to
-#: −16. They settle the paper's motion from the home configuration to the operating point of
-#: paper5 in about 0.69 s (2 % band; the paper: "about 0.75 s"), with the amplifiers of joints
-#: 1-3 at their 10 V limit during less than 0.5 % of the motion.
+#: −16, chosen to settle the paper's motion to its operating point about as fast as the paper
+#: reports, without holding the amplifiers at their limit (figures in ``docs/design.md``).
 DEFAULT_CONTROLLER_POLES = (-7.0, -8.0, -9.0, -10.0, -11.0, -12.0, -13.0, -14.0, -15.0, -16.0)
 #: Default observer poles (1/s): five times faster than the controller's.
 DEFAULT_OBSERVER_POLES = tuple(5.0 * p for p in DEFAULT_CONTROLLER_POLES)
-
-
-@dataclass(frozen=True)
-class Linearization:
-    """The linear model (eq. 5) of the free joints at an equilibrium.
-
-    Attributes
-    ----------
-    A : (2m, 2m), B : (2m, m), C : (m, 2m) for the m free joints, states x̃ = (q̃_f, q̃̇_f).
-    q_e : (n,) equilibrium configuration (rad), all joints.
-    v_e : (n,) equilibrium voltages (V), zero on locked joints.
-    free : (m,) indices (0-based) of the free joints.
-    """
-
-    A: np.ndarray
-    B: np.ndarray
-    C: np.ndarray
-    q_e: np.ndarray
-    v_e: np.ndarray
-    free: np.ndarray
-
-    @property
-    def n_free(self) -> int:
-        return len(self.free)
-
-    def state_space(self) -> control.StateSpace:
-        """The same model as a python-control ``StateSpace``."""
-        return control.ss(self.A, self.B, self.C, np.zeros((self.C.shape[0], self.B.shape[1])))
-
-
-def _free_indices(n: int, locked: Iterable[int] | None) -> np.ndarray:
-    lk = set() if locked is None else {int(j) for j in locked}
-    for j in lk:
-        if not 0 <= j < n:
-            raise DesignError(f"locked joint {j + 1} does not exist on a {n}-joint arm")
-    free = np.array([i for i in range(n) if i not in lk], dtype=int)
-    if free.size == 0:
-        raise DesignError("every joint is locked: nothing left to control")
-    return free
-
-
-def linearize(robot: Robot, q_e, locked: Iterable[int] | None = None) -> Linearization:
-    """Linearize the motorised model at rest at ``q_e`` (rad), joints in ``locked`` (0-based) held.
-
-    Returns the analytic A, B, C of eq. 5 on the free joints (see the module docstring).
-    """
-    q_e = np.asarray(q_e, dtype=float)
-    free = _free_indices(robot.n, locked)
-    M = robot.motor_mass_matrix(q_e)[np.ix_(free, free)]
-    dg = robot.gravity_jacobian(q_e)[np.ix_(free, free)]
-    D = np.diag(robot.motors.damping[free])
-    Bv = np.diag(robot.motors.torque_per_volt[free])
-    Minv = np.linalg.inv(M)
-    m = len(free)
-    A = np.block([[np.zeros((m, m)), np.eye(m)], [-Minv @ dg, -Minv @ D]])
-    B = np.vstack([np.zeros((m, m)), Minv @ Bv])
-    C = np.hstack([np.eye(m), np.zeros((m, m))])
-    v_e = robot.equilibrium_voltage(q_e)
-    v_e[np.setdiff1d(np.arange(robot.n), free)] = 0.0
-    return Linearization(A=A, B=B, C=C, q_e=q_e, v_e=v_e, free=free)
-
-
-@dataclass(frozen=True)
-class CanonicalForm:
-    """Luenberger controllability canonical form: A_c = T A T⁻¹, B_c = T B, C_c = C T⁻¹.
-
-    ``indices`` are the controllability indices μ_i (one block of size μ_i per input); in
-    block i every row but the last is a shift (a unit vector), and B_c is zero outside the
-    last row of each block.
-    """
-
-    T: np.ndarray
-    A: np.ndarray
-    B: np.ndarray
-    C: np.ndarray
-    indices: tuple[int, ...]
-
-
-def controllability_form(
-    A: np.ndarray, B: np.ndarray, C: np.ndarray, tol: float = 1e-10
-) -> CanonicalForm:
-    """Luenberger's controllability canonical form of (A, B) and its transformation T_c.
-
-    Raises
-    ------
-    DesignError
-        if (A, B) is not controllable.
-    """
-    nx, nu = B.shape
-    # Luenberger's column selection: b1, b2, ..., A b1, A b2, ... keeping independent ones
-    chosen: list[tuple[int, int]] = []
-    cols: list[np.ndarray] = []
-    blocked = [False] * nu
-    power = 0
-    Ak_B = B.copy()
-    while len(cols) < nx and power <= nx:
-        for i in range(nu):
-            if blocked[i]:
-                continue
-            cand = np.column_stack([*cols, Ak_B[:, i]])
-            if np.linalg.matrix_rank(cand, tol=tol * max(1.0, np.abs(cand).max())) > len(cols):
-                cols.append(Ak_B[:, i])
-                chosen.append((i, power))
-            else:
-                blocked[i] = True
-            if len(cols) == nx:
-                break
-        Ak_B = A @ Ak_B
-        power += 1
-    if len(cols) < nx:
-        raise DesignError(
-            f"(A, B) is not controllable: the controllability matrix has rank {len(cols)} < {nx}"
-        )
-    mu = [sum(1 for (i, _) in chosen if i == k) for k in range(nu)]
-    # reorder: block per input, powers ascending
-    P = np.column_stack(
-        [np.linalg.matrix_power(A, p) @ B[:, i] for i in range(nu) for p in range(mu[i])]
-    )
-    Pinv = np.linalg.inv(P)
-    rows = []
-    sigma = 0
-    for i in range(nu):
-        if mu[i] == 0:
-            continue
-        sigma += mu[i]
-        qi = Pinv[sigma - 1]
-        for p in range(mu[i]):
-            rows.append(qi @ np.linalg.matrix_power(A, p))
-    T = np.array(rows)
-    Tinv = np.linalg.inv(T)
-    return CanonicalForm(
-        T=T, A=T @ A @ Tinv, B=T @ B, C=C @ Tinv, indices=tuple(m for m in mu if m)
-    )
-
-
-def _check_poles(poles: Sequence[complex], count: int, what: str, rank: int) -> np.ndarray:
-    p = np.asarray(poles, dtype=complex)
-    if p.shape != (count,):
-        raise DesignError(f"{what}: {count} poles are needed, got {p.size}")
-    if not np.all(np.isfinite(p)):
-        raise DesignError(f"{what}: poles must be finite")
-    if np.any(p.real >= 0):
-        raise DesignError(f"{what}: every pole must have a negative real part, got {p}")
-    for val in np.unique(p):
-        mult = int(np.sum(np.isclose(p, val)))
-        if mult > rank:
-            raise DesignError(
-                f"{what}: pole {val.real:g}{val.imag:+g}j is repeated {mult} times, more than the "
-                f"input rank {rank} allows"
-            )
-    for val in p:
-        if val.imag != 0 and not np.any(np.isclose(p, np.conj(val))):
-            raise DesignError(f"{what}: complex pole {val} needs its conjugate")
-    return p
-
-
-def rk4_amplification(z: np.ndarray) -> np.ndarray:
-    """|R(z)| of the classical RK4 method, R(z) = 1 + z + z²/2 + z³/6 + z⁴/24."""
-    return np.abs(1 + z + z**2 / 2 + z**3 / 6 + z**4 / 24)
-
-
-def place(
-    A: np.ndarray, B: np.ndarray, poles: Sequence[complex], what: str = "controller"
-) -> np.ndarray:
-    """Gain K with eig(A − B K) = poles (python-control ``place``); clear errors otherwise.
-
-    python-control's ``place`` (scipy's YT method) may warn that its robustness iteration did
-    not converge; the poles are placed all the same, so the warning is silenced and the
-    eigenvalues are checked instead.
-    """
-    p = _check_poles(poles, A.shape[0], what, np.linalg.matrix_rank(B))
-    try:
-        with warnings.catch_warnings():
-            warnings.filterwarnings("ignore", message="Convergence was not reached")
-            K = np.asarray(control.place(A, B, p))
-    except ValueError as e:
-        raise DesignError(f"{what}: pole placement failed: {e}") from None
-    got = np.sort_complex(np.linalg.eigvals(A - B @ K))
-    want = np.sort_complex(p)
-    if not np.allclose(got, want, rtol=1e-6, atol=1e-8 * max(1.0, np.abs(want).max())):
-        raise DesignError(f"{what}: pole placement missed the poles: asked {want}, got {got}")
-    return K
-
-
-def zoh(F: np.ndarray, G: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """Exact discretization of ż = F z + G u with u held over dt: (Φ, Γ)."""
-    nx, nu = G.shape
-    aug = np.zeros((nx + nu, nx + nu))
-    aug[:nx, :nx] = F
-    aug[:nx, nx:] = G
-    E = scipy.linalg.expm(aug * dt)
-    return E[:nx, :nx], E[:nx, nx:]
 
 
 @dataclass(frozen=True)
@@ -354,23 +156,15 @@ def design(
         controller_poles = DEFAULT_CONTROLLER_POLES[: 2 * m]
     if len(observer_poles) != 2 * m and observer_poles is DEFAULT_OBSERVER_POLES:
         observer_poles = DEFAULT_OBSERVER_POLES[: 2 * m]
+    # imported here: python-control takes 1-2 s to import, and `import faultarm` stays fast
+    import control
+
     ctrb_rank = np.linalg.matrix_rank(control.ctrb(lin.A, lin.B))
     if ctrb_rank < 2 * m:
         raise DesignError(f"(A, B) is not controllable: rank {ctrb_rank} < {2 * m}")
     K = place(lin.A, lin.B, controller_poles, "controller")
-    sens = lin.free if sensors is None else np.array(sorted({int(s) for s in sensors}), dtype=int)
-    if not np.all(np.isin(sens, lin.free)):
-        raise DesignError("sensors: every sensor must belong to a free joint")
-    rows = np.searchsorted(lin.free, sens)
-    Cs = lin.C[rows]
-    obsv_rank = np.linalg.matrix_rank(control.obsv(lin.A, Cs))
-    if obsv_rank < 2 * m:
-        raise DesignError(
-            f"(A, C) is not observable with sensors on joints {[int(s) + 1 for s in sens]}: "
-            f"rank {obsv_rank} < {2 * m}"
-        )
-    p_obs = _check_poles(observer_poles, 2 * m, "observer", len(sens))
-    L = place(lin.A.T, Cs.T, p_obs, "observer").T
+    L, sens, p_obs = observer_gain(lin, observer_poles, sensors)
+    Cs = lin.C[np.searchsorted(lin.free, sens)]
     for what, eig in (
         ("controller", np.linalg.eigvals(lin.A - lin.B @ K)),
         ("observer", np.linalg.eigvals(lin.A - L @ Cs)),

@@ -1,0 +1,26 @@
+"""The simulation step seen by a linear design: the exact (zero-order-hold) discretization of
+the observer, and the amplification of a classical RK4 step, which decides whether the closed
+loop is stable at that step.
+
+Apart from pole placement because both concern the sampled step, not the gains.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg
+
+
+def rk4_amplification(z: np.ndarray) -> np.ndarray:
+    """|R(z)| of the classical RK4 method, R(z) = 1 + z + z²/2 + z³/6 + z⁴/24."""
+    return np.abs(1 + z + z**2 / 2 + z**3 / 6 + z**4 / 24)
+
+
+def zoh(F: np.ndarray, G: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact discretization of ż = F z + G u with u held over dt: (Φ, Γ)."""
+    nx, nu = G.shape
+    aug = np.zeros((nx + nu, nx + nu))
+    aug[:nx, :nx] = F
+    aug[:nx, nx:] = G
+    E = scipy.linalg.expm(aug * dt)
+    return E[:nx, :nx], E[:nx, nx:]

@@ -1,0 +1,57 @@
+"""The full-order Luenberger observer's gain (section 3.3 of the paper): L with
+eig(A − L C_s) equal to the requested poles, by pole placement on the dual pair (Aᵀ, C_sᵀ),
+C_s the rows of C of the joints whose sensors the observer uses.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+
+import numpy as np
+
+from faultarm.design.linearization import Linearization
+from faultarm.design.placement import _check_poles, place
+from faultarm.errors import DesignError
+
+
+def observer_gain(
+    lin: Linearization, poles: Sequence[complex], sensors: Iterable[int] | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Observer gain on the free joints of ``lin``, from the sensors of ``sensors``.
+
+    Parameters
+    ----------
+    lin : the linearization (m free joints).
+    poles : 2m observer poles (1/s).
+    sensors : joints (0-based) whose measurements the observer uses (default: every free
+        joint); the pair (A, C_s) must be observable.
+
+    Returns
+    -------
+    L : (2m, p) gain for the p sensors, eig(A − L C_s) = poles.
+    sensors : (p,) the sensors' joints (0-based), sorted.
+    poles : (2m,) the checked poles (complex).
+
+    Raises
+    ------
+    DesignError
+        a sensor on a locked joint, an unobservable pair, bad or repeated poles.
+    """
+    # imported here: python-control takes 1-2 s to import, and `import faultarm` stays fast
+    import control
+
+    m = lin.n_free
+    sens = lin.free if sensors is None else np.array(sorted({int(s) for s in sensors}), dtype=int)
+    if not np.all(np.isin(sens, lin.free)):
+        raise DesignError("sensors: every sensor must belong to a free joint")
+    rows = np.searchsorted(lin.free, sens)
+    Cs = lin.C[rows]
+    obsv_rank = np.linalg.matrix_rank(control.obsv(lin.A, Cs))
+    if obsv_rank < 2 * m:
+        raise DesignError(
+            f"(A, C) is not observable with sensors on joints {[int(s) + 1 for s in sens]}: "
+            f"rank {obsv_rank} < {2 * m}"
+        )
+    p_obs = _check_poles(poles, 2 * m, "observer", len(sens))
+    L = place(lin.A.T, Cs.T, p_obs, "observer").T
+    return L, sens, p_obs

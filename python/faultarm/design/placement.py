@@ -1,0 +1,60 @@
+"""Pole placement: the gain K with eig(A − B K) equal to the requested poles, the poles checked
+first (count, stability, conjugate pairs, multiplicity at most rank B) so that a bad request
+says what is wrong instead of failing inside the algorithm.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Sequence
+
+import numpy as np
+
+from faultarm.errors import DesignError
+
+
+def _check_poles(poles: Sequence[complex], count: int, what: str, rank: int) -> np.ndarray:
+    p = np.asarray(poles, dtype=complex)
+    if p.shape != (count,):
+        raise DesignError(f"{what}: {count} poles are needed, got {p.size}")
+    if not np.all(np.isfinite(p)):
+        raise DesignError(f"{what}: poles must be finite")
+    if np.any(p.real >= 0):
+        raise DesignError(f"{what}: every pole must have a negative real part, got {p}")
+    for val in np.unique(p):
+        mult = int(np.sum(np.isclose(p, val)))
+        if mult > rank:
+            raise DesignError(
+                f"{what}: pole {val.real:g}{val.imag:+g}j is repeated {mult} times, more than the "
+                f"input rank {rank} allows"
+            )
+    for val in p:
+        if val.imag != 0 and not np.any(np.isclose(p, np.conj(val))):
+            raise DesignError(f"{what}: complex pole {val} needs its conjugate")
+    return p
+
+
+def place(
+    A: np.ndarray, B: np.ndarray, poles: Sequence[complex], what: str = "controller"
+) -> np.ndarray:
+    """Gain K with eig(A − B K) = poles (python-control ``place``); clear errors otherwise.
+
+    python-control's ``place`` (scipy's YT method) may warn that its robustness iteration did
+    not converge; the poles are placed all the same, so the warning is silenced and the
+    eigenvalues are checked instead.
+    """
+    # imported here: python-control takes 1-2 s to import, and `import faultarm` stays fast
+    import control
+
+    p = _check_poles(poles, A.shape[0], what, np.linalg.matrix_rank(B))
+    try:
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message="Convergence was not reached")
+            K = np.asarray(control.place(A, B, p))
+    except ValueError as e:
+        raise DesignError(f"{what}: pole placement failed: {e}") from None
+    got = np.sort_complex(np.linalg.eigvals(A - B @ K))
+    want = np.sort_complex(p)
+    if not np.allclose(got, want, rtol=1e-6, atol=1e-8 * max(1.0, np.abs(want).max())):
+        raise DesignError(f"{what}: pole placement missed the poles: asked {want}, got {got}")
+    return K
