@@ -1,0 +1,204 @@
+"""How a campaign runs: calibration, then the runs in chunks through the core's ``run_batch``.
+
+1. Thresholds come from fault-free calibration runs by the rule of :mod:`faultarm.fdi`
+   (largest fault-free |r| over N runs, the motion included, times a margin, with a floor);
+   the calibration seeds are a stream of their own.
+2. The runs go in chunks through ``faultarm._core.run_batch`` (rayon, GIL released): locally,
+   chunk after chunk with a progress bar; on Dask, one task per chunk, each calling
+   ``run_batch`` on a worker. Every run is deterministic given its seed, and seeds depend only
+   on the spec's seed and the run's index, so the local and the Dask runs give identical
+   numbers, whatever the chunking.
+3. :class:`~faultarm.campaign.result.CampaignResult` reduces the runs to metrics.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from faultarm.campaign.result import CampaignResult, run_record
+from faultarm.campaign.spec import CampaignSpec
+from faultarm.faults import Fault
+from faultarm.fdi import FDISetup, calibration_seeds, thresholds_from_peaks
+
+
+def _run_chunk(
+    setup: FDISetup,
+    jobs: Sequence[tuple[int, list[Fault], int]],
+    t_end: float,
+    thresholds: Mapping[str, Any] | None,
+    threads: int,
+) -> list[tuple[int, dict]]:
+    """One chunk: ``(index, faults, seed)`` jobs through ``run_batch``. Runs on Dask workers."""
+    out = setup.run_batch(
+        [(f, s) for _, f, s in jobs], t_end, thresholds=thresholds, threads=threads
+    )
+    return [(i, _plain(o)) for (i, _, _), o in zip(jobs, out, strict=True)]
+
+
+def _plain(summary: dict) -> dict:
+    """A core summary with plain Python types (peaks as lists)."""
+    out = {
+        "detection": summary["detection"],
+        "isolation": summary["isolation"],
+        "confirmed": summary.get("confirmed"),
+        "crossings": int(summary["crossings"]),
+        "t_end": float(summary["t_end"]),
+        "lockstep": bool(summary.get("lockstep", False)),
+    }
+    for key in ("peak_before", "peak_after"):
+        out[key] = {
+            fam: None if v is None else [float(x) for x in np.asarray(v)]
+            for fam, v in summary[key].items()
+        }
+    return out
+
+
+class _Progress:
+    def __init__(self, enabled: bool, total: int, label: str):
+        self.bar = None
+        if enabled and total:
+            try:
+                # rich only when a bar is shown: its import costs more than a short campaign
+                from rich.progress import (
+                    BarColumn,
+                    MofNCompleteColumn,
+                    Progress,
+                    TimeElapsedColumn,
+                    TimeRemainingColumn,
+                )
+
+                self.bar = Progress(
+                    "[progress.description]{task.description}",
+                    BarColumn(),
+                    MofNCompleteColumn(),
+                    TimeElapsedColumn(),
+                    TimeRemainingColumn(),
+                    transient=True,
+                )
+                self.bar.start()
+                self.task = self.bar.add_task(label, total=total)
+            except ImportError:  # pragma: no cover - rich is a dependency
+                self.bar = None
+
+    def advance(self, k: int) -> None:
+        if self.bar is not None:
+            self.bar.advance(self.task, k)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.stop()
+
+
+def _execute(
+    setup: FDISetup,
+    jobs: list[tuple[int, list[Fault], int]],
+    t_end: float,
+    thresholds: Mapping[str, Any] | None,
+    *,
+    chunk_size: int,
+    threads: int,
+    client=None,
+    dask_threads: int = 1,
+    progress: bool = True,
+    label: str = "runs",
+) -> list[dict]:
+    chunks = [jobs[i : i + chunk_size] for i in range(0, len(jobs), chunk_size)]
+    bar = _Progress(progress, len(jobs), label)
+    results: dict[int, dict] = {}
+    try:
+        if client is None:
+            for ch in chunks:
+                for i, o in _run_chunk(setup, ch, t_end, thresholds, threads):
+                    results[i] = o
+                bar.advance(len(ch))
+        else:
+            from distributed import as_completed  # only with a Dask client: optional, slow import
+
+            setup_f = client.scatter(setup, broadcast=True, hash=False)
+            futures = [
+                client.submit(_run_chunk, setup_f, ch, t_end, thresholds, dask_threads, pure=False)
+                for ch in chunks
+            ]
+            for fut in as_completed(futures):
+                part = fut.result()
+                for i, o in part:
+                    results[i] = o
+                bar.advance(len(part))
+    finally:
+        bar.close()
+    return [results[i] for i, _, _ in jobs]
+
+
+def run_campaign(
+    spec: CampaignSpec,
+    *,
+    dask_address: str | None = None,
+    client=None,
+    progress: bool = True,
+    setup: FDISetup | None = None,
+) -> CampaignResult:
+    """Calibrate the thresholds, run every scenario of ``spec``, return the results.
+
+    Parameters
+    ----------
+    spec : the campaign.
+    dask_address : address of a Dask scheduler (``"tcp://host:8786"``): run there (a client is
+        opened and closed here). ``client``: an existing ``distributed.Client`` instead. With
+        neither, run locally with ``spec.threads`` rayon threads.
+    progress : show a progress bar (rich).
+    setup : the scenario (default ``spec.setup()``).
+
+    The results are identical for the same spec whether run locally or on Dask.
+    """
+    own_client = None
+    if client is None and dask_address is not None:
+        from distributed import Client  # only for a Dask run: optional, slow import
+
+        client = own_client = Client(dask_address)
+    try:
+        setup = spec.setup() if setup is None else setup
+        t0 = time.perf_counter()
+        kw = dict(
+            chunk_size=spec.chunk_size,
+            threads=spec.threads,
+            client=client,
+            dask_threads=spec.dask_threads,
+            progress=progress,
+        )
+        cal_seeds = calibration_seeds(spec.seed, spec.calibration_runs)
+        cal = _execute(
+            setup,
+            [(i, [], s) for i, s in enumerate(cal_seeds)],
+            spec.calibration_t_end,
+            None,
+            label="calibration",
+            **kw,
+        )
+        thr = thresholds_from_peaks(
+            setup,
+            [c["peak_before"] for c in cal],
+            margin=spec.margin,
+            floors=spec.floors,
+            t_end=spec.calibration_t_end,
+            seeds=cal_seeds,
+        )
+        scen = spec.scenarios()
+        out = _execute(
+            setup,
+            [(s.index, s.faults(), s.seed) for s in scen],
+            spec.duration,
+            thr.for_decision(spec.families),
+            label=spec.name,
+            **kw,
+        )
+        wall = time.perf_counter() - t0
+    finally:
+        if own_client is not None:
+            own_client.close()
+    runs = [run_record(s, o) for s, o in zip(scen, out, strict=True)]
+    backend = "local" if client is None else "dask"
+    return CampaignResult(spec=spec, thresholds=thr, runs=runs, wall_time_s=wall, backend=backend)
