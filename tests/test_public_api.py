@@ -1,0 +1,55 @@
+"""Every name the README uses, from every module path it names, imports; the old module paths
+stay importable as re-exports of the new homes (the same objects), and `import faultarm` does
+not import python-control (about 2 s) or matplotlib."""
+
+import importlib
+import subprocess
+import sys
+
+import pytest
+
+import faultarm
+
+# (module, names) as the README and the docs name them
+README_NAMES = [
+    ("faultarm", list(faultarm.__all__)),
+    ("faultarm.design", ["design", "Design", "DEFAULT_CONTROLLER_POLES", "DEFAULT_OBSERVER_POLES"]),
+    ("faultarm.simulate", ["ClosedLoop", "Decision", "Fault", "Residuals", "Sensors", "simulate"]),
+    ("faultarm.simulation", ["ClosedLoop", "Decision", "Residuals", "Sensors", "simulate"]),
+    ("faultarm.scenario", ["Scenario", "run_scenario"]),
+    ("faultarm.accommodation", ["Goal", "Task", "run_task", "AccommodationResult"]),
+    ("faultarm.campaign", ["run_campaign", "CampaignSpec", "load_campaign_spec"]),
+    ("faultarm.fmeca", ["load_fmeca"]),
+    ("faultarm.paper", ["run_paper"]),
+    ("faultarm.fdi", ["FDISetup", "calibrate_thresholds", "perturbed_robot", "isolation_table"]),
+    ("faultarm.faults", ["FAULT_MODELS", "Fault", "FaultModel"]),
+    ("faultarm.kinematics", ["inverse_kinematics", "locked_configuration", "IKSolution"]),
+    (
+        "faultarm.errors",
+        ["RobotFileError", "SimulationError", "IKError", "DesignError", "ScenarioError"],
+    ),
+]
+
+
+@pytest.mark.parametrize(("module", "names"), README_NAMES, ids=[m for m, _ in README_NAMES])
+def test_readme_names_import(module, names):
+    mod = importlib.import_module(module)
+    missing = [n for n in names if not hasattr(mod, n)]
+    assert not missing, f"{module} lacks {missing}"
+
+
+def test_old_paths_are_the_new_objects():
+    from faultarm import faults, simulate, simulation
+
+    assert simulate.ClosedLoop is simulation.ClosedLoop
+    assert simulate.Fault is faults.Fault is simulation.Fault
+    assert simulate.FAULT_MODELS is faults.FAULT_MODELS
+
+
+def test_import_faultarm_stays_light():
+    code = (
+        "import sys, faultarm; "
+        "print(sorted(m for m in ('control', 'matplotlib', 'pandas', 'distributed') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]", out.stdout
