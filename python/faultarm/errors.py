@@ -15,4 +15,19 @@ class ScenarioError(ValueError):
     """A scenario, fault specification or campaign file is invalid; the message names file and key."""
 
 
-__all__ = ["RobotFileError", "SimulationError", "IKError", "DesignError", "ScenarioError"]
+class FMECAError(ValueError):
+    """An FMECA chart or a set of campaign records is invalid.
+
+    The message names the file, the row (its index in ``rows`` and its component / failure mode,
+    and the joint when a per-joint override is involved) and the field.
+    """
+
+
+__all__ = [
+    "RobotFileError",
+    "SimulationError",
+    "IKError",
+    "DesignError",
+    "ScenarioError",
+    "FMECAError",
+]

@@ -50,6 +50,7 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
+from faultarm.errors import FMECAError
 from faultarm.faults import FAULT_MODELS as _REGISTRY
 
 # ------------------------------------------------------------------------------- vocabulary
@@ -131,14 +132,6 @@ MEASURED_COLUMNS: tuple[str, ...] = (
     "delay_p95_s",
     "isolation_accuracy",
 )
-
-
-class FMECAError(ValueError):
-    """An FMECA chart or a set of campaign records is invalid.
-
-    The message names the file, the row (its index in ``rows`` and its component / failure mode,
-    and the joint when a per-joint override is involved) and the field.
-    """
 
 
 # ------------------------------------------------------------------------------- parsing
