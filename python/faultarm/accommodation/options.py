@@ -1,0 +1,119 @@
+"""The supervisor's options: run length, arrival, re-arming, admissible targets, policies."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from faultarm.errors import ScenarioError
+
+__all__ = ["SupervisorOptions", "DEG"]
+
+DEG = math.pi / 180.0
+
+#: What to do with a fault the residuals isolate on a joint's sensor, before the next motion.
+SENSOR_MOTIONS = ("lock", "estimate")
+#: What to do with a goal the locked arm cannot reach.
+UNREACHABLE_POLICIES = ("nearest", "stop")
+
+
+@dataclass(frozen=True)
+class SupervisorOptions:
+    """How :func:`~faultarm.accommodation.run_task` runs and supervises a task.
+
+    Every option has a default; change one with ``SupervisorOptions(check_interval=0.02)`` or
+    ``dataclasses.replace(options, t_end=6.0)``. The values are checked when the options are
+    made (:class:`~faultarm.errors.ScenarioError`); ``q0`` and ``locked`` are checked against
+    the robot by :func:`~faultarm.accommodation.run_task`.
+
+    Attributes
+    ----------
+    dt : simulation step (s).
+    t_end : stop the run at this time (s); None: at the end of the last hold. After the last
+        goal the arm holds it until ``t_end``.
+    q0 : (n,) initial configuration at rest (rad); None: ``robot.configurations["home"]``.
+    locked : joints (1-based) braked from t = 0 at their angle in ``q0`` (the paper's offline
+        case: joint 3 locked at 0 from the start); None or () for none.
+    tolerance : a goal is reached at the first sample where the end effector, from the
+        measurements (the estimate for a lost sensor), is within this distance (m) of the
+        planned position.
+    motion_time : motion time budget of a goal without its own ``Goal.motion_time`` (s).
+    check_interval : the motion runs in calls of the closed loop this long (s), each checked
+        for the arrival; the hold then runs in one call. The arrival does not depend on it;
+        only a hold shorter than the time from the arrival to the end of its check ends late,
+        at that check.
+    rearm_delay : after an actuator fault's reconfiguration, the re-armed decision (every
+        family) arms this long after it (s); ``docs/accommodation.md`` ("Re-arming") has the
+        measurements behind 0.01 s.
+    sensor_rearm_delay : the same after a sensor fault (s; the observer bank stays out for
+        good).
+    voltage_margin : a target is admissible when the equilibrium voltages of its free joints
+        are within this fraction of their amplifier limits.
+    limit_margin : and when every free joint is at least this far inside its limits (rad,
+        default 3°): the regulator's step response can overshoot a target by a degree or two.
+    max_observer_gain : largest observer gain |L| accepted when a sensor is lost (the
+        full-sensor design at the operating point has about 5.5e3).
+    sensor_motion : after a sensor fault the current goal is held on the observer's estimate;
+        before the motion to the next goal the joint is then braked at its estimated angle
+        ("lock") and accommodated as a locked joint, or kept on the estimate ("estimate"; on
+        paper5 the estimate errs by tens of degrees during such motions).
+    unreachable : "nearest": a goal the locked arm cannot reach is served at its nearest
+        reachable position (level 3, reported); "stop": a safe stop instead.
+    record_every : keep every k-th step.
+    controller_poles, observer_poles : as :func:`faultarm.design.design` (the slowest 2m of
+        them with m free joints); None: its defaults (``DEFAULT_CONTROLLER_POLES``,
+        ``DEFAULT_OBSERVER_POLES``).
+    branch : inverse-kinematics branch preference (see
+        :func:`faultarm.kinematics.inverse_kinematics`).
+    """
+
+    dt: float = 1e-4
+    t_end: float | None = None
+    q0: Sequence[float] | None = None
+    locked: Sequence[int] | None = None
+    tolerance: float = 1e-3
+    motion_time: float = 2.0
+    check_interval: float = 0.05
+    rearm_delay: float = 0.01
+    sensor_rearm_delay: float = 0.15
+    voltage_margin: float = 0.9
+    limit_margin: float = 3.0 * DEG
+    max_observer_gain: float = 2e4
+    sensor_motion: str = "lock"
+    unreachable: str = "nearest"
+    record_every: int = 1
+    controller_poles: Sequence[complex] | None = None
+    observer_poles: Sequence[complex] | None = None
+    branch: int | str = 1
+
+    def __post_init__(self):
+        for name in ("tolerance", "motion_time", "dt"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ScenarioError(f"{name}: must be positive, got {v}")
+        t_end = self.t_end
+        if t_end is not None and not (math.isfinite(t_end) and t_end > 0):
+            raise ScenarioError(f"t_end: must be a positive time (s), got {t_end}")
+        for name in ("rearm_delay", "sensor_rearm_delay"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0):
+                raise ScenarioError(f"{name}: must be a non-negative time (s), got {v}")
+        if self.sensor_motion not in SENSOR_MOTIONS:
+            raise ScenarioError(f"sensor_motion: 'lock' or 'estimate', got {self.sensor_motion!r}")
+        if self.unreachable not in UNREACHABLE_POLICIES:
+            raise ScenarioError(f"unreachable: 'nearest' or 'stop', got {self.unreachable!r}")
+        # sequences as tuples: the options stay immutable and comparable
+        if self.q0 is not None:
+            q0 = np.asarray(self.q0, dtype=float)
+            if q0.ndim != 1:
+                raise ScenarioError(f"q0: expected a list of angles (rad), got shape {q0.shape}")
+            object.__setattr__(self, "q0", tuple(q0))
+        if self.locked is not None:
+            object.__setattr__(self, "locked", tuple(self.locked))
+        for name in ("controller_poles", "observer_poles"):
+            v = getattr(self, name)
+            if v is not None:
+                object.__setattr__(self, name, tuple(v))

@@ -1,0 +1,97 @@
+"""A scenario file (``accommodation = true``) run under the supervisor.
+
+The scenario is read by :mod:`faultarm.scenario`, which calls :func:`run_scenario` here; this
+module only turns the scenario's goals and settings into a :class:`Task` and
+:class:`SupervisorOptions` (it takes the scenario as it is and does not import
+:mod:`faultarm.scenario`, a layer above).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+
+from faultarm.accommodation.options import SupervisorOptions
+from faultarm.accommodation.planning import branch_for
+from faultarm.accommodation.supervisor import default_decision, run_task
+from faultarm.accommodation.task import Goal, Task
+from faultarm.simulation import SimulationResult
+
+__all__ = ["run_scenario"]
+
+
+def run_scenario(scenario) -> SimulationResult:
+    """Run a scenario file's simulation under the supervisor (``accommodation = true``).
+
+    :func:`faultarm.scenario.run_scenario` calls this for a
+    :class:`~faultarm.scenario.Scenario` with ``accommodation`` set. The scenario becomes a
+    :class:`Task` run by :func:`run_task` with the scenario's robot, start (``q_start``, at
+    rest), step, horizon (``t_end``), sensors, faults, residuals, decision, poles and
+    ``record_every``:
+
+    * a goal given as a configuration (``q``) becomes the end-effector goal of that
+      configuration (position, pitch, yaw by the forward kinematics); the inverse-kinematics
+      branch is the one that gives these configurations back (the paper's +1 when both or
+      neither do). A goal given as a position (with pitch and yaw, or left free) is taken
+      as it is.
+    * ``hold`` counts from the arrival at the goal (within 1 mm), not from the start of its
+      motion as in a run without accommodation; an unbounded hold (the scenario's default)
+      lasts until ``t_end``; the last goal is held until ``t_end`` in any case.
+    * a decision without thresholds (the scenario's default) is replaced by
+      :func:`default_decision`: the supervisor needs residuals to act on.
+
+    Returns
+    -------
+    SimulationResult
+        The whole run (``AccommodationResult.result``), with the accommodation report (the
+        :class:`AccommodationResult`: timeline, per-goal report, locks, safe stop) as its
+        attribute ``report``.
+
+    Raises
+    ------
+    ScenarioError
+        As :func:`run_task` (a goal not reachable, outside the limits, or beyond the
+        amplifiers).
+    """
+    robot = scenario.robot
+    goals = []
+    joint_goals = []
+    for k, g in enumerate(scenario.goals):
+        hold = float(g.hold) if math.isfinite(g.hold) else float(scenario.t_end)
+        name = f"goal {k}"
+        if g.q is not None:
+            q = np.asarray(g.q, dtype=float)
+            joint_goals.append(q)
+            goals.append(Goal.from_configuration(robot, q, hold=hold, name=name))
+        else:
+            goals.append(Goal(g.position, g.pitch, g.yaw, hold=hold, name=name))
+    decision = scenario.decision
+    if not decision.thresholds:
+        decision = replace(
+            default_decision(),
+            hold=decision.hold,
+            arm_time=decision.arm_time,
+            isolation_window=decision.isolation_window,
+        )
+    acc = run_task(
+        robot,
+        Task(tuple(goals), name=scenario.description or str(scenario.source)),
+        faults=scenario.faults,
+        sensors=scenario.sensors,
+        residuals=scenario.residuals,
+        decision=decision,
+        options=SupervisorOptions(
+            dt=scenario.dt,
+            t_end=scenario.t_end,
+            q0=scenario.q_start,
+            record_every=scenario.record_every,
+            controller_poles=scenario.controller_poles,
+            observer_poles=scenario.observer_poles,
+            branch=branch_for(robot, joint_goals),
+        ),
+    )
+    res = acc.result
+    res.report = acc
+    return res

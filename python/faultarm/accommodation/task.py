@@ -1,0 +1,106 @@
+"""A task: end-effector goals (position, pitch, yaw, hold time) reached one after the other."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import numpy as np
+
+from faultarm.errors import ScenarioError
+from faultarm.kinematics import arm_geometry, tool_pitch_yaw
+from faultarm.robot import Robot
+
+__all__ = ["Goal", "Task"]
+
+
+@dataclass(frozen=True)
+class Goal:
+    """One end-effector goal.
+
+    Attributes
+    ----------
+    position : (3,) point of the end effector in the base frame (m).
+    pitch, yaw : q2 + q3 + q4 and q5 (rad), the paper's orientation (paper5 structure);
+        None leaves the component free.
+    hold : time to hold the goal once reached (s).
+    motion_time : time budget of the motion (s); None: ``SupervisorOptions.motion_time``.
+    name : a label for reports.
+    """
+
+    position: np.ndarray
+    pitch: float | None = None
+    yaw: float | None = None
+    hold: float = 1.0
+    motion_time: float | None = None
+    name: str = ""
+
+    def __post_init__(self):
+        p = np.asarray(self.position, dtype=float)
+        if p.shape != (3,) or not np.all(np.isfinite(p)):
+            raise ScenarioError(f"goal {self.name!r}: position must be 3 finite numbers (m)")
+        object.__setattr__(self, "position", p.copy())
+        for k in ("pitch", "yaw"):
+            v = getattr(self, k)
+            if v is not None:
+                if not math.isfinite(float(v)):
+                    raise ScenarioError(f"goal {self.name!r}: {k} must be finite (rad)")
+                object.__setattr__(self, k, float(v))
+        if not (math.isfinite(self.hold) and self.hold >= 0):
+            raise ScenarioError(f"goal {self.name!r}: hold must be a non-negative time (s)")
+        if self.motion_time is not None and not (
+            math.isfinite(self.motion_time) and self.motion_time > 0
+        ):
+            raise ScenarioError(f"goal {self.name!r}: motion_time must be a positive time (s)")
+
+    @classmethod
+    def from_configuration(
+        cls, robot: Robot, q, *, hold: float = 1.0, motion_time=None, name: str = ""
+    ) -> Goal:
+        """The goal (position, pitch, yaw) of the configuration ``q`` (rad), from the FK."""
+        q = np.asarray(q, dtype=float)
+        pitch = yaw = None
+        if arm_geometry(robot) is not None:
+            pitch, yaw = tool_pitch_yaw(robot, q)
+        return cls(robot.position(q), pitch, yaw, hold, motion_time, name)
+
+    def describe(self) -> str:
+        """One line: the goal's position, pitch, yaw and hold."""
+        p = ", ".join(f"{v:.4f}" for v in self.position)
+        s = f"P = ({p}) m"
+        if self.pitch is not None:
+            s += f", pitch {math.degrees(self.pitch):.2f}°"
+        if self.yaw is not None:
+            s += f", yaw {math.degrees(self.yaw):.2f}°"
+        return (f"{self.name}: " if self.name else "") + s
+
+
+@dataclass(frozen=True)
+class Task:
+    """A list of goals, reached one after the other."""
+
+    goals: tuple[Goal, ...]
+    name: str = ""
+
+    def __post_init__(self):
+        g = tuple(self.goals)
+        if not g:
+            raise ScenarioError("task: no goal")
+        if not all(isinstance(x, Goal) for x in g):
+            raise ScenarioError("task: every goal must be a faultarm.accommodation.Goal")
+        object.__setattr__(self, "goals", g)
+
+    def __iter__(self) -> Iterator[Goal]:
+        return iter(self.goals)
+
+    def __len__(self) -> int:
+        return len(self.goals)
+
+    def __getitem__(self, k: int) -> Goal:
+        return self.goals[k]
+
+    @property
+    def duration(self) -> float:
+        """Sum of the hold times (s), a lower bound of the task's duration."""
+        return float(sum(g.hold for g in self.goals))
