@@ -1,0 +1,245 @@
+"""The paper run's outputs: its figures, ``report.md``, ``report.html``, the arrays
+(``results.npz``) and ``summary.json``, plus the FMECA chart and the FDI campaign's tables.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from faultarm.campaign import confusion_figure
+from faultarm.paper.constants import FAULT_ONSET_S, SENSOR_FAULT_JOINT, SENSOR_OFFSET_RAD
+from faultarm.paper.run import PaperRun
+from faultarm.paper.summary import nan_to_none, summary_rows
+from faultarm.simulation import SimulationResult
+
+
+def figures(run: PaperRun) -> dict[str, Any]:
+    """Every figure of the paper run, by file stem."""
+    from faultarm import plotting  # imports matplotlib: only when figures are drawn
+
+    onset = FAULT_ONSET_S
+    figs = {
+        "fig1_operating_point": plotting.plot_operating_point(run.robot, run.operating_point),
+        "fig3_residual": plotting.residual_figure(
+            run.paper_result,
+            threshold=run.paper_thresholds,
+            onset=onset,
+            title="Fig. 3: the paper's residual y − ŷ, +5 V saturation of joint 3 at 3 s",
+        ),
+        "fig3_momentum": plotting.residual_figure(
+            run.fdi_result,
+            residual="r_momentum",
+            threshold=run.fdi_thresholds["momentum"],
+            onset=onset,
+            title="Generalized-momentum residual (valid along the whole motion)",
+        ),
+        **(
+            {}
+            if run.sensor_result is None
+            else {
+                "fig3_sensor_offset": plotting.residual_figure(
+                    run.sensor_result,
+                    threshold=run.paper_thresholds,
+                    onset=onset,
+                    title=f"The paper's residual, {SENSOR_OFFSET_RAD} rad offset of joint {SENSOR_FAULT_JOINT}'s encoder at 3 s",
+                )
+            }
+        ),
+        "trajectories": plotting.trajectory_figure(run.paper_result, q_ref=run.operating_point.q_e),
+        "fig4_locked_joint3": plotting.plot_locked_case(run.robot, run.locked_case),
+    }
+    if run.fdi_campaign is not None:
+        figs["fdi_confusion"] = confusion_figure(run.fdi_campaign)
+    if run.online is not None:
+        figs["online_timeline"] = run.online.plot_timeline()
+        figs["online_tracking"] = run.online.plot_tracking()
+        figs["online_reconfiguration"] = run.online.plot_reconfiguration()
+    figs.update(run.extras.get("figures", {}))
+    return figs
+
+
+def _png(fig) -> bytes:
+    """The figure as PNG bytes (110 dpi)."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    return buf.getvalue()
+
+
+def _table(rows: list[tuple[str, str]]) -> str:
+    """A two-column Markdown table."""
+    out = ["| quantity | value |", "|---|---|"]
+    out += [f"| {a} | {b} |" for a, b in rows]
+    return "\n".join(out)
+
+
+def write_outputs(run: PaperRun, out: str | Path) -> dict[str, Path]:
+    """Write figures (PNG), report.md, report.html, results.npz and summary.json into ``out``."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    written: dict[str, Path] = {}
+    pngs: dict[str, bytes] = {}
+    for stem, fig in figures(run).items():
+        data = _png(fig)
+        pngs[stem] = data
+        p = out / f"{stem}.png"
+        p.write_bytes(data)
+        written[stem] = p
+    arrays = {}
+    for tag, res in (
+        ("fault_free", run.fault_free),
+        ("paper", run.paper_result),
+        ("fdi", run.fdi_result),
+    ):
+        for k in SimulationResult.ARRAYS:
+            a = getattr(res, k)
+            if a is not None:
+                arrays[f"{tag}_{k}"] = a
+    np.savez_compressed(out / "results.npz", **arrays)
+    written["results"] = out / "results.npz"
+    (out / "summary.json").write_text(
+        json.dumps(nan_to_none(run.summary), indent=2, allow_nan=False)
+    )
+    if run.fmeca is not None:
+        (out / "fmeca.md").write_text(run.fmeca.to_markdown())
+        (out / "fmeca.html").write_text(run.fmeca.to_html())
+        run.fmeca.to_csv(out / "fmeca.csv")
+        written["fmeca"] = out / "fmeca.html"
+    if run.fdi_campaign is not None:
+        run.fdi_campaign.save(out / "fdi-campaign")
+        written["fdi_campaign"] = out / "fdi-campaign"
+    written["summary"] = out / "summary.json"
+    md = _report_markdown(run, {k: f"{k}.png" for k in pngs})
+    (out / "report.md").write_text(md)
+    written["report_md"] = out / "report.md"
+    page = _report_html(run, pngs)
+    (out / "report.html").write_text(page)
+    written["report_html"] = out / "report.html"
+    return written
+
+
+def _report_sections(run: PaperRun) -> list[tuple[str, str, list[str]]]:
+    s = run.summary
+    op = s["operating_point"]
+    pr = s["detection"]["paper_residual"]
+    secs = [
+        (
+            "Operating point (section 3.1)",
+            f"The paper's q_e = (60, −4, 45, −31, 0)° is the inverse-kinematics solution of the task "
+            f"(P(q_e), pitch 10°, yaw 0°) on paper5, P(q_e) = {np.round(op['position_m'], 4).tolist()} m. "
+            f"The paper's stated P = (0.30, 0, 0.80) m is inconsistent with its own q1 = 60°: "
+            f"atan2(0, 0.30) = 0°, outside 0 < q1 < 180°, and the stated point is "
+            f"{op['paper_stated_position_distance_m']:.3f} m from P(q_e). paper5 is a reconstruction "
+            "(geometry fitted to the paper's q_e, masses and motors assumed), not the paper's robot.",
+            ["fig1_operating_point"],
+        ),
+        (
+            "Linearization, pole placement, observer (sections 3.2, 3.3)",
+            f"Controller poles {s['design']['controller_poles']} 1/s, observer poles "
+            f"{s['design']['observer_poles']} 1/s, step {s['design']['dt_s']} s; the motion from the "
+            f"home configuration settles in {s['design']['settling_time_s']:.3f} s.",
+            ["trajectories"],
+        ),
+        (
+            "Fig. 3: residual of a dynamic fault (section 3.3.1)",
+            f"+5 V saturation of joint 3's amplifier at t = 3 s. The paper's residual peaks at "
+            f"{pr['motion_peak_rad']:.2e} rad during the motion, stays below {pr['hold_peak_rad']:.2e} rad "
+            f"from 1 s to 3 s and reaches {pr['fault_peak_rad']:.2e} rad after the fault. With its "
+            f"threshold (1.5 × the fault-free peak after {pr['arm_time_s']} s) it detects the fault "
+            f"after {1000 * (pr['delay_s'] or float('nan')):.1f} ms. The generalized-momentum residual, "
+            "valid along the whole trajectory and armed from t = 0, detects and isolates it after "
+            f"{1000 * (s['detection']['delay_s'] or float('nan')):.1f} ms with "
+            f"{s['detection']['false_alarms']} false alarms.",
+            ["fig3_residual", "fig3_momentum", "fig3_sensor_offset"],
+        ),
+        (
+            "Accommodation of a locked joint 3 (section 4)",
+            "With joint 3 locked at 0 the same position and pitch cannot both be kept; the "
+            "position-priority configuration keeps the position exactly and gives up pitch, while "
+            "the paper's formula misses the position (see the table).",
+            ["fig4_locked_joint3"],
+        ),
+    ]
+    if "fdi" in s:
+        f = s["fdi"]
+        table = "; ".join(
+            f"{r['fault_model']} J{r['joint']}: P_D {r['detection_probability']:.2f}, isolated {r['isolation_accuracy']:.2f}"
+            for r in f["table"]
+        )
+        secs.append(
+            (
+                "FDI on all five joints (beyond the paper)",
+                f"Every simulated failure mode of the FMECA chart on its joint, onset {f['onset_s']} s "
+                f"(during the motion), {f['runs']} seeded runs of {f['run_length_s']} s with thresholds from "
+                f"fault-free runs: detection probability {f['detection_probability']:.2f}, isolation "
+                f"accuracy {f['isolation_accuracy']:.2f} (class and joint), median delay "
+                f"{1000 * f['delay_median_s']:.1f} ms, {f['false_alarms']} false alarms. Per fault: {table}.",
+                ["fdi_confusion"],
+            )
+        )
+    if "fmeca" in s:
+        fm = s["fmeca"]
+        secs.append(
+            (
+                "FMECA and diagnostic coverage (section 2.2)",
+                f"{fm['rows']} failure modes (fmeca.html, fmeca.md, fmeca.csv); with the measured "
+                f"detection probabilities the diagnostic coverage DC = λ_dd/λ_d is "
+                f"{fm['diagnostic_coverage_pct']:.1f} % ({fm['band']}, ISO 13849-1), at most "
+                f"{fm['ceiling_pct']:.1f} % with the not-simulated modes undetected.",
+                [],
+            )
+        )
+    if "online" in s:
+        on = s["online"]
+        secs.append(
+            (
+                "Online accommodation (beyond the paper)",
+                f"The same fault while holding the operating point: detected at {on['detected_at_s']} s, "
+                f"isolated at {on['isolated_at_s']} s, joint {on['locked_joint']} braked at "
+                f"{on['locked_angle_deg']:.3f}°, the reduced arm re-designed and the task resumed; "
+                f"final position error {on['position_error_m'] * 1000:.4f} mm, pitch given up "
+                f"{on['pitch_error_deg']:.3f}°. Timeline: "
+                + "; ".join(x.strip() for x in on["timeline"]),
+                ["online_timeline", "online_tracking", "online_reconfiguration"],
+            )
+        )
+    secs += run.extras.get("sections", [])
+    return secs
+
+
+def _report_markdown(run: PaperRun, files: dict[str, str]) -> str:
+    lines = ["# faultarm: the paper run on paper5", "", _table(summary_rows(run.summary)), ""]
+    for title, text, figs in _report_sections(run):
+        lines += [f"## {title}", "", text, ""]
+        lines += [f"![{f}]({files[f]})" for f in figs if f in files]
+        lines.append("")
+    return "\n".join(lines)
+
+
+def _report_html(run: PaperRun, pngs: dict[str, bytes]) -> str:
+    h = html
+    rows = "".join(
+        f"<tr><td>{h.escape(a)}</td><td>{h.escape(b)}</td></tr>"
+        for a, b in summary_rows(run.summary)
+    )
+    parts = [
+        "<!doctype html><html><head><meta charset='utf-8'><title>faultarm paper run</title>",
+        "<style>body{font-family:sans-serif;max-width:960px;margin:2em auto;line-height:1.4}"
+        "table{border-collapse:collapse}td{border:1px solid #ccc;padding:4px 8px}img{max-width:100%}</style>",
+        "</head><body><h1>faultarm: the paper run on paper5</h1>",
+        f"<table>{rows}</table>",
+    ]
+    for title, text, figs in _report_sections(run):
+        parts.append(f"<h2>{h.escape(title)}</h2><p>{h.escape(text)}</p>")
+        for f in figs:
+            if f in pngs:
+                b64 = base64.b64encode(pngs[f]).decode()
+                parts.append(f"<img alt='{f}' src='data:image/png;base64,{b64}'>")
+    parts.append("</body></html>")
+    return "".join(parts)
