@@ -5,6 +5,9 @@ of the state feedback and of the Luenberger observer, and the designs that must 
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import control
 import numpy as np
 import pytest
@@ -15,7 +18,13 @@ from faultarm.design import (
     DEFAULT_OBSERVER_POLES,
     controllability_form,
     design,
+    design_summary,
     linearize,
+    observer_gain,
+    place,
+    rk4_amplification,
+    settling_time,
+    zoh,
 )
 
 FD_STEP = 1e-6  # central finite differences of forward_dynamics
@@ -260,8 +269,111 @@ def test_observer_on_a_subset_of_sensors(robot, q_e):
     np.testing.assert_array_equal(d.sensors, [0, 1, 3, 4])
     assert d.L.shape == (10, 4)
     assert_same_poles(d.observer_eigenvalues(), DEFAULT_OBSERVER_POLES)
+    Cs = d.lin.C[[0, 1, 3, 4]]
+    assert_same_poles(np.linalg.eigvals(d.lin.A - d.L @ Cs), DEFAULT_OBSERVER_POLES)
     obs = d.observer_dict()
     assert np.all(obs["gamma_y"][:, 2] == 0.0)
+    # observer_gain is the same placement on its own
+    L, sens, p = observer_gain(d.lin, DEFAULT_OBSERVER_POLES, [4, 0, 3, 1])
+    np.testing.assert_array_equal(sens, [0, 1, 3, 4])
+    np.testing.assert_array_equal(L, d.L)
+    assert_same_poles(p, DEFAULT_OBSERVER_POLES)
+
+
+def test_observer_dict_is_the_discretized_observer_on_n_vectors(robot, q_e):
+    """z⁺ = Φ z + Γv ṽ + Γy ỹ with n-vectors equals Φ z + Γ [ṽ_free; ỹ_sensors]; c z and d z
+    are the position and velocity estimates; observer_state(q, q̇) is the z they read back."""
+    d = design(robot, q_e, locked=[2], sensors=[0, 1, 4])
+    obs = d.observer_dict()
+    rng = np.random.default_rng(5)
+    z = rng.normal(size=8)
+    v = rng.normal(size=5)
+    y = rng.normal(size=5)
+    free, sens = [0, 1, 3, 4], [0, 1, 4]
+    want = d.observer_phi @ z + d.observer_gamma @ np.concatenate([v[free], y[sens]])
+    got = obs["phi"] @ z + obs["gamma_v"] @ v + obs["gamma_y"] @ y
+    np.testing.assert_allclose(got, want, rtol=1e-14, atol=1e-14)
+    q = q_e + rng.normal(scale=0.1, size=5)
+    qd = rng.normal(size=5)
+    z0 = d.observer_state(q, qd)
+    np.testing.assert_allclose((obs["c"] @ z0)[free], (q - q_e)[free], atol=1e-15)
+    np.testing.assert_allclose((obs["d"] @ z0)[free], qd[free], atol=1e-15)
+    assert (obs["c"] @ z0)[2] == 0.0 and (obs["d"] @ z0)[2] == 0.0
+    ctrl = d.controller_dict()
+    np.testing.assert_array_equal(ctrl["kp"][np.ix_(free, free)], d.K[:, :4])
+    np.testing.assert_array_equal(ctrl["kv"][np.ix_(free, free)], d.K[:, 4:])
+    assert ctrl["position_from_estimate"] == [False] * 5
+
+
+def test_zoh_is_the_exact_discretization():
+    """Double integrator: Φ = [[1, h], [0, 1]], Γ = [h²/2, h]; a stable scalar: Φ = e^{f h},
+    Γ = (e^{f h} - 1) g / f."""
+    h = 0.01
+    phi, gamma = zoh(np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [1.0]]), h)
+    np.testing.assert_allclose(phi, [[1.0, h], [0.0, 1.0]], atol=1e-15)
+    np.testing.assert_allclose(gamma, [[h * h / 2], [h]], rtol=1e-12)
+    f, g = -3.0, 2.0
+    phi, gamma = zoh(np.array([[f]]), np.array([[g]]), h)
+    assert phi[0, 0] == pytest.approx(np.exp(f * h), rel=1e-14)
+    assert gamma[0, 0] == pytest.approx((np.exp(f * h) - 1) * g / f, rel=1e-12)
+
+
+def test_rk4_amplification_is_one_rk4_step():
+    """|R(hλ)| is the factor by which one RK4 step of x' = λx multiplies x; the real stability
+    bound is hλ ≈ -2.785."""
+    for z in (-0.5, -2.0 + 1.0j, -2.7, -3.0, 0.1j):
+        lam, h, x = complex(z), 1.0, 1.0
+        k1 = lam * x
+        k2 = lam * (x + h / 2 * k1)
+        k3 = lam * (x + h / 2 * k2)
+        k4 = lam * (x + h * k3)
+        step = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        assert rk4_amplification(np.array([z]))[0] == pytest.approx(abs(step), rel=1e-14)
+    assert rk4_amplification(np.array([-2.78]))[0] < 1.0 < rk4_amplification(np.array([-2.79]))[0]
+
+
+def test_settling_time_of_first_order_steps():
+    """q = q_f (1 - e^{-t/τ}) stays within 2 % of its step from t = τ ln 50; a joint that does
+    not move is held to the band of the largest step; no settling gives inf."""
+    t = np.linspace(0.0, 10.0, 100001)
+    tau = np.array([1.0, 0.5, 1.0])
+    q_f = np.array([1.0, -2.0, 0.0])
+    q = q_f * (1 - np.exp(-t[:, None] / tau))
+    q[:, 2] = 0.01 * np.exp(-t)  # no step of its own: within 2 % of the largest (0.04) from 0
+    ts = settling_time(t, q, q_f)
+    assert ts == pytest.approx(np.log(50.0), abs=2 * (t[1] - t[0]))
+    assert settling_time(t, q[:, :1], q_f[:1], tol=0.05) == pytest.approx(
+        np.log(20.0), abs=2 * (t[1] - t[0])
+    )
+    assert settling_time(t[:1000], q[:1000], q_f) == float("inf")
+
+
+def test_design_summary_is_the_design_in_plain_lists(d0):
+    s = design_summary(d0)
+    assert s["Kp"] == d0.Kp().tolist() and s["Kv"] == d0.Kv().tolist()
+    assert s["L"] == d0.L.tolist() and s["dt_s"] == d0.dt
+    assert s["controller_poles"] == list(DEFAULT_CONTROLLER_POLES)
+    assert s["observer_poles"] == list(DEFAULT_OBSERVER_POLES)
+
+
+def test_place_raises_for_poles_beyond_the_input_rank():
+    """A single input places a pole once: asking it twice raises before python-control."""
+    A = np.array([[0.0, 1.0], [0.0, 0.0]])
+    B = np.array([[0.0], [1.0]])
+    K = place(A, B, [-1.0, -2.0])
+    assert_same_poles(np.linalg.eigvals(A - B @ K), [-1.0, -2.0])
+    with pytest.raises(faultarm.DesignError, match="repeated 2 times"):
+        place(A, B, [-1.0, -1.0])
+
+
+def test_importing_design_does_not_import_python_control():
+    """python-control takes 1-2 s to import: it is loaded by the first design, not by import."""
+    code = (
+        "import sys, faultarm.design, faultarm.kinematics; "
+        "print('control' in sys.modules, 'scipy.optimize' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["False", "False"]
 
 
 # -------------------------------------------------------------------- refused designs
@@ -323,10 +435,17 @@ def test_rk4_bound_is_the_observer_pole(robot, q_e):
         design(robot, q_e, dt=0.1)
     bound = float(str(err.value).rsplit("below", 1)[1].split()[0])
     assert bound < 2.79 / abs(fastest)
-    design(robot, q_e, dt=0.99 * bound)
+    d = design(robot, q_e, dt=0.99 * bound)
+    assert d.dt == 0.99 * bound
+    assert rk4_amplification(d.observer_eigenvalues() * d.dt).max() <= 1.0
+    assert rk4_amplification(d.closed_loop_eigenvalues() * d.dt).max() <= 1.0
+    assert rk4_amplification(np.array([fastest * 1.02 * bound])).max() > 1.0  # just beyond
     slow = [-(16.5 + i) for i in range(10)]  # h λ in [-2.55, -1.65]: |R| < 1 at dt = 0.1 s
     d = design(robot, q_e, dt=0.1, observer_poles=slow)
     assert d.dt == 0.1
+    assert_same_poles(d.observer_eigenvalues(), slow)
+    assert rk4_amplification(d.observer_eigenvalues() * 0.1).max() < 1.0
+    assert_same_poles(np.linalg.eigvals(d.observer_phi), np.exp(np.asarray(slow) * 0.1))
 
 
 def test_design_error_is_a_value_error():

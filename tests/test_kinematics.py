@@ -108,6 +108,69 @@ def test_planar_geometry_matches_fk_on_offset_robot(paper5):
         assert abs(complex(uv[-1, 0], uv[-1, 1] - geo.shoulder_height) - ee) < 1e-12
 
 
+def test_mdh_rotations_rebuild_the_frames(paper5):
+    """Frame i = frame i-1 · Rot_x(alpha_i) Trans_x(d_i) Rot_z(theta_i + q_i) Trans_z(r_i), with
+    the geometry's rot_x, rot_z, against the core's frames (also on the offset robot)."""
+    assert K._rot_x is K.rot_x and K._rot_z is K.rot_z  # the old private names still work
+    for rob in (paper5, modified_robot(paper5)):
+        joints = rob.to_dict()["joints"]
+        rng = np.random.default_rng(40)
+        for _ in range(10):
+            q = random_q(rob, rng)
+            T = np.eye(4)
+            frames = rob.frames(q)
+            for i, j in enumerate(joints):
+                step = np.eye(4)
+                alpha, theta = math.radians(j["alpha_deg"]), math.radians(j["theta_deg"])
+                step[:3, :3] = K.rot_x(alpha) @ K.rot_z(theta + q[i])
+                along_x = K.rot_x(alpha) @ np.array([j["d"], 0.0, 0.0])
+                step[:3, 3] = along_x + step[:3, :3] @ np.array([0.0, 0.0, j["r"]])
+                T = T @ step
+                np.testing.assert_allclose(T, frames[i], atol=1e-12)
+    for a in (0.3, -2.0):
+        for R in (K.rot_x(a), K.rot_z(a)):
+            np.testing.assert_allclose(R.T @ R, np.eye(3), atol=1e-15)
+            assert np.linalg.det(R) == pytest.approx(1.0)
+            assert np.trace(R) == pytest.approx(1 + 2 * math.cos(a))
+
+
+def test_task_jacobian_and_orientation_gradient_match_finite_differences(paper5):
+    """The solvers' residual blocks e = target - actual have d e/dq = -J, and the smooth
+    orientation cost that SLSQP minimises has the gradient it reports (central differences,
+    step 1e-6)."""
+    from faultarm.kinematics.task import _Task
+
+    h = 1e-6
+    rng = np.random.default_rng(41)
+    geo = K.arm_geometry(paper5)
+    for _ in range(5):
+        q = random_q(paper5, rng)
+        target = random_q(paper5, rng)
+        R = paper5.fk(target)[:3, :3]
+        task = _Task(paper5, geo, paper5.position(target), 0.3, -0.2, None, 1e-9)
+        full = _Task(paper5, geo, paper5.position(target), None, None, R, 1e-9)
+        for name, e, J in task.blocks(q):
+            fd = np.empty((len(e), paper5.n))
+            for k in range(paper5.n):
+                dq = np.zeros(paper5.n)
+                dq[k] = h
+                ep = dict((b[0], b[1]) for b in task.blocks(q + dq))[name]
+                em = dict((b[0], b[1]) for b in task.blocks(q - dq))[name]
+                fd[:, k] = (ep - em) / (2 * h)
+            np.testing.assert_allclose(-fd, J, atol=1e-7, err_msg=name)
+        for tk in (task, full):
+            c, g = tk.orientation_cost(q)
+            fd = np.array(
+                [
+                    (tk.orientation_cost(q + h * e)[0] - tk.orientation_cost(q - h * e)[0])
+                    / (2 * h)
+                    for e in np.eye(paper5.n)
+                ]
+            )
+            assert c >= 0.0
+            np.testing.assert_allclose(g, fd, atol=1e-7)
+
+
 # ------------------------------------------------------------------------ closed form
 def test_round_trip_both_branches(paper5):
     rng = np.random.default_rng(3)
@@ -195,6 +258,9 @@ def test_numeric_is_deterministic_for_a_seed(paper5):
     a = K.inverse_kinematics(paper5, paper5.position(q), seed=3)
     b = K.inverse_kinematics(paper5, paper5.position(q), seed=3)
     assert a.success and np.array_equal(a.q, b.q)
+    assert a.method == "numeric" and a.starts == b.starts and a.iterations == b.iterations
+    assert np.linalg.norm(paper5.position(a.q) - paper5.position(q)) < 1e-9  # FK(IK(x)) = x
+    assert paper5.within_limits(a.q, 1e-10)
 
 
 def test_numeric_generic_robot_position_and_orientation(paper5):
@@ -291,8 +357,13 @@ def test_paper_operating_point(paper5):
 
 
 def test_operating_point_from_task_raises_when_unreachable(paper5):
-    with pytest.raises(IKError):
+    with pytest.raises(IKError, match="out of reach by"):
         K.OperatingPoint.from_task(paper5, [2.0, 0.0, 0.8], 0.1, 0.0)
+    # and a reachable task gives an equilibrium whose q_e meets it, by FK
+    q = np.array([0.5, 0.3, 0.6, -0.4, 0.2])
+    op = K.OperatingPoint.from_task(paper5, *task_of(paper5, q))
+    assert_task_met(paper5, op.q_e, *task_of(paper5, q))
+    np.testing.assert_allclose(op.v_e, paper5.equilibrium_voltage(op.q_e), rtol=1e-15)
 
 
 # ------------------------------------------------------------------------ locked joints
@@ -467,7 +538,27 @@ def test_redundancy_at_the_operating_point(paper5):
     assert rep.get(3, "position").relative_manipulability == pytest.approx(w3 / w, rel=1e-9)
     assert rep.get(5, "position").relative_manipulability == pytest.approx(1.0)
     assert rep.get(3, "position+pitch").sigma_min == pytest.approx(0.0, abs=1e-9)
-    assert "survives" in rep.table()
+    # every entry is the SVD of the Jacobian without the locked joint's column
+    pitch_row = np.array([[0.0, 1.0, 1.0, 1.0, 0.0]])
+    mats = {"position": J, "position+pitch": np.vstack([J, pitch_row])}
+    for task, Jt in mats.items():
+        w_healthy = np.prod(np.linalg.svd(Jt, compute_uv=False))
+        for j in range(1, 6):
+            s = np.linalg.svd(np.delete(Jt, j - 1, axis=1), compute_uv=False)
+            f = rep.get(j, task)
+            m = Jt.shape[0]
+            assert f.task_dim == m and f.rank == int(np.sum(s > 1e-9 * s[0]))
+            if len(s) >= m:
+                assert f.sigma_min == pytest.approx(s[m - 1], abs=1e-12)
+                assert f.relative_manipulability == pytest.approx(
+                    np.prod(s[:m]) / w_healthy, rel=1e-9, abs=1e-15
+                )
+            assert f.survives == (f.rank == m)
+    lines = rep.table().splitlines()
+    assert len(lines) == 1 + 2 + 5 * 2  # header, healthy tasks, joints × tasks
+    assert "survives" in lines[0]
+    row = next(x for x in lines if x.split()[:2] == ["1", "position"])
+    assert row.split()[2] == "2/3" and row.split()[-1] == "no"
 
 
 # ------------------------------------------------------------------------ workspace
@@ -522,3 +613,20 @@ def test_figures_render(paper5, tmp_path):
         path = tmp_path / f"{name}.png"
         fig.savefig(path, dpi=40)
         assert path.stat().st_size > 1000
+        assert fig.axes, name
+        for ax in fig.axes:
+            assert ax.get_xlabel() and ax.get_ylabel(), name
+            assert ax.lines or ax.images or ax.collections, name
+    # the side view draws the arm where the forward kinematics puts it, and the target
+    uv, _, _ = K.arm_plane_coordinates(paper5, op.q_e)
+    side = figs["side"].axes[0]
+    assert any(
+        ln.get_xydata().shape == uv.shape and np.allclose(ln.get_xydata(), uv) for ln in side.lines
+    )
+    assert any(ln.get_label().startswith("target") for ln in side.lines)
+    # the workspace image covers the slice's extent and the legend gives both areas
+    wsax = figs["ws"].axes[0]
+    assert len(wsax.images) == 1
+    np.testing.assert_allclose(wsax.images[0].get_extent(), ws.extent)
+    legend = " ".join(tx.get_text() for tx in wsax.get_legend().get_texts())
+    assert f"{ws.healthy_area:.3f} m²" in legend and f"{ws.reduced_area:.3f} m²" in legend
