@@ -2,19 +2,21 @@
 continue the task; the paper's online and offline joint-3 cases, a fault on each joint, sensor
 faults, re-arming, limits, segmentation of the closed loop, and scenario files."""
 
+import dataclasses
 import math
 from pathlib import Path
 
 import numpy as np
 import pytest
-from matplotlib.figure import Figure
 
 import faultarm
 from faultarm import accommodation
 from faultarm import kinematics as K
 from faultarm.accommodation import (
+    EVENT_KINDS,
     AccommodationResult,
     Goal,
+    SupervisorOptions,
     Task,
     default_decision,
     plot_reconfiguration,
@@ -65,7 +67,12 @@ def paper_online(paper5, op):
     """The paper's case online: +5 V saturation of joint 3's amplifier at t = 3 s while
     holding the operating point (reached from home), run to 6 s."""
     goal = Goal(op.position, op.pitch, op.yaw, hold=10.0, name="operating point")
-    return run_task(paper5, [goal], faults=[Fault("amplifier_saturation", 3, 3.0, 5.0)], t_end=6.0)
+    return run_task(
+        paper5,
+        [goal],
+        faults=[Fault("amplifier_saturation", 3, 3.0, 5.0)],
+        options=SupervisorOptions(t_end=6.0),
+    )
 
 
 @pytest.fixture(scope="module")
@@ -142,6 +149,7 @@ def test_paper_case_timeline(paper_online):
     kinds = [e.kind for e in paper_online.timeline]
     for k in ("goal_start", "goal_reached", "onset", "detection", "isolation", "lock"):
         assert k in kinds
+    assert set(kinds) <= set(EVENT_KINDS)
     order = [kinds.index(k) for k in ("onset", "detection", "isolation", "lock", "reconfigure")]
     assert order == sorted(order)
     times = [e.t for e in paper_online.timeline]
@@ -164,7 +172,7 @@ def test_paper_case_limits_and_voltages(paper_online):
 # ============================================================================ offline case
 def test_paper_offline_case_joint3_locked_at_zero(paper5, op):
     goal = Goal(op.position, op.pitch, op.yaw, hold=1.0)
-    res = run_task(paper5, [goal], locked=[3])
+    res = run_task(paper5, [goal], options=SupervisorOptions(locked=[3]))
     g = res.goals[0]
     assert res.safe_stop is None and g.status == "reached"
     assert res.locked == {3: 0.0}
@@ -299,7 +307,10 @@ def test_jam_during_a_motion_needs_only_milliseconds_of_rearm_delay(paper5, swee
     of it at the brake, 0.4 ms later, and the neighbours' momentum channels stay above their
     threshold for at most 1.5 ms after the reconfiguration, well within rearm_delay."""
     res = run_task(
-        paper5, Task(sweep_task.goals[:2]), faults=[Fault("joint_locked", 2, 1.45)], t_end=2.0
+        paper5,
+        Task(sweep_task.goals[:2]),
+        faults=[Fault("joint_locked", 2, 1.45)],
+        options=SupervisorOptions(t_end=2.0),
     )
     assert [(e.joint, e.detail) for e in res.events("isolation")] == [(2, "actuator fault")]
     assert list(res.locked) == [2]
@@ -314,10 +325,13 @@ def test_jam_during_a_motion_needs_only_milliseconds_of_rearm_delay(paper5, swee
 
 def test_rearm_delays_are_checked(paper5, op):
     goal = Goal(op.position, op.pitch, op.yaw)
-    with pytest.raises(ScenarioError, match="rearm_delay"):
+    with pytest.raises(ScenarioError, match="^rearm_delay"):
+        SupervisorOptions(rearm_delay=-0.01)
+    with pytest.raises(ScenarioError, match="^sensor_rearm_delay"):
+        SupervisorOptions(sensor_rearm_delay=math.nan)
+    # the same through the old keyword arguments, before anything runs
+    with pytest.warns(DeprecationWarning), pytest.raises(ScenarioError, match="^rearm_delay"):
         run_task(paper5, [goal], rearm_delay=-0.01)
-    with pytest.raises(ScenarioError, match="sensor_rearm_delay"):
-        run_task(paper5, [goal], sensor_rearm_delay=math.nan)
 
 
 # ============================================================================ sensor faults
@@ -354,7 +368,12 @@ def test_sensor_fault_uses_the_estimate_then_locks_before_the_next_motion(paper5
 
 def test_unobservable_sensor_loss_is_a_safe_stop(paper5, op):
     goal = Goal(op.position, op.pitch, op.yaw, hold=2.0)
-    res = run_task(paper5, [goal], faults=[Fault("sensor_offset", 1, 1.0, 0.02)], t_end=2.0)
+    res = run_task(
+        paper5,
+        [goal],
+        faults=[Fault("sensor_offset", 1, 1.0, 0.02)],
+        options=SupervisorOptions(t_end=2.0),
+    )
     assert res.safe_stop is not None and "not observable" in res.safe_stop
     stop = res.first("safe_stop")
     r = res.result
@@ -403,8 +422,8 @@ def test_segmented_closed_loop_equals_one_run(paper5):
 
 def test_supervisor_segmentation_does_not_change_the_trajectory(paper5, sweep_task):
     task = Task(tuple(Goal(g.position, g.pitch, g.yaw, hold=0.3) for g in sweep_task.goals[:2]))
-    a = run_task(paper5, task, check_interval=0.05)
-    b = run_task(paper5, task, check_interval=0.0173)
+    a = run_task(paper5, task, options=SupervisorOptions(check_interval=0.05))
+    b = run_task(paper5, task, options=SupervisorOptions(check_interval=0.0173))
     assert a.result.t.shape == b.result.t.shape
     np.testing.assert_allclose(a.result.q, b.result.q, rtol=0, atol=1e-12)
     assert [e.t for e in a.timeline] == pytest.approx([e.t for e in b.timeline], abs=1e-12)
@@ -441,7 +460,18 @@ def test_goals_are_checked_before_anything_runs(paper5, op):
     with pytest.raises(ScenarioError):
         Task(())
     with pytest.raises(ScenarioError, match="unreachable"):
-        run_task(paper5, [Goal(op.position, op.pitch, op.yaw)], unreachable="maybe")
+        SupervisorOptions(unreachable="maybe")
+    with pytest.raises(ScenarioError, match="sensor_motion"):
+        SupervisorOptions(sensor_motion="guess")
+    for name in ("dt", "tolerance", "motion_time", "t_end"):
+        with pytest.raises(ScenarioError, match=f"^{name}"):
+            SupervisorOptions(**{name: 0.0})
+    with pytest.raises(ScenarioError, match="q0"):
+        run_task(paper5, [Goal(op.position, op.pitch, op.yaw)], options=SupervisorOptions(q0=[0.0]))
+    with pytest.raises(ScenarioError, match="locked: joint 6"):
+        run_task(
+            paper5, [Goal(op.position, op.pitch, op.yaw)], options=SupervisorOptions(locked=[6])
+        )
 
 
 def test_unreachable_stop_policy(paper5, sweep_task):
@@ -449,8 +479,7 @@ def test_unreachable_stop_policy(paper5, sweep_task):
         paper5,
         sweep_task,
         faults=[Fault("amplifier_saturation", 1, 1.0, 5.0)],
-        unreachable="stop",
-        t_end=3.0,
+        options=SupervisorOptions(unreachable="stop", t_end=3.0),
     )
     assert res.safe_stop is not None and "out of the locked arm's reach" in res.safe_stop
     assert res.safe_stop.startswith("goal 1")
@@ -469,9 +498,7 @@ def test_lock_angle_read_with_sparse_recording(paper5, op):
         paper5,
         [goal],
         faults=[Fault("amplifier_saturation", 3, 0.3, 5.0)],
-        q0=op.q_e,
-        t_end=1.0,
-        record_every=7,
+        options=SupervisorOptions(q0=op.q_e, t_end=1.0, record_every=7),
     )
     assert list(res.locked) == [3]
     assert abs(res.lock_angle - math.degrees(op.q_e[2])) < 0.1
@@ -516,15 +543,193 @@ def test_public_names_are_exported():
     for name in ("AccommodationResult", "Goal", "GoalReport", "Task", "TimelineEvent", "run_task"):
         assert getattr(faultarm, name) is getattr(accommodation, name)
         assert name in faultarm.__all__
+    # every name of the module before it became a package, from the package
+    old = {
+        "Goal", "Task", "TimelineEvent", "GoalReport", "AccommodationResult", "run_task",
+        "run_scenario", "default_decision", "plot_timeline", "plot_tracking",
+        "plot_reconfiguration",
+    }  # fmt: skip
+    assert old <= set(accommodation.__all__)
+    for name in accommodation.__all__:
+        assert getattr(accommodation, name) is not None
+    assert accommodation.EVENT_KINDS[0] == "goal_start"
+    assert accommodation.SupervisorOptions is SupervisorOptions
+
+
+# ============================================================================ options
+def test_options_defaults_and_immutability():
+    o = SupervisorOptions()
+    assert (o.dt, o.t_end, o.q0, o.locked) == (1e-4, None, None, None)
+    assert (o.tolerance, o.motion_time, o.check_interval) == (1e-3, 2.0, 0.05)
+    assert (o.rearm_delay, o.sensor_rearm_delay) == (0.01, 0.15)
+    assert (o.voltage_margin, o.max_observer_gain) == (0.9, 2e4)
+    assert o.limit_margin == pytest.approx(math.radians(3.0), abs=1e-15)
+    assert (o.sensor_motion, o.unreachable, o.record_every, o.branch) == ("lock", "nearest", 1, 1)
+    assert o.controller_poles is None and o.observer_poles is None
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        o.t_end = 1.0  # type: ignore[misc]
+    # sequences become tuples, so that options compare by value
+    a = SupervisorOptions(q0=np.zeros(5), locked=[3], controller_poles=[-1.0, -2.0])
+    assert a.q0 == (0.0,) * 5 and a.locked == (3,) and a.controller_poles == (-1.0, -2.0)
+    assert a == SupervisorOptions(q0=[0, 0, 0, 0, 0], locked=(3,), controller_poles=(-1.0, -2.0))
+    assert dataclasses.replace(o, t_end=2.0).t_end == 2.0
+
+
+def test_old_keyword_arguments_are_merged_into_the_options(paper5, op):
+    """run_task(..., t_end=...) as before the options object: the same run, with a
+    DeprecationWarning naming the replacement; options and keywords merge, keywords last;
+    an unknown name is an error, as for any function."""
+    goal = Goal(op.position, op.pitch, op.yaw, hold=0.05)
+    new = run_task(paper5, [goal], options=SupervisorOptions(t_end=0.3, check_interval=0.02))
+    with pytest.warns(DeprecationWarning, match=r"options=SupervisorOptions\(t_end=\.\.\."):
+        old = run_task(paper5, [goal], t_end=0.3, check_interval=0.02)
+    with pytest.warns(DeprecationWarning):
+        mixed = run_task(
+            paper5, [goal], options=SupervisorOptions(t_end=9.0, check_interval=0.02), t_end=0.3
+        )
+    for res in (old, mixed):
+        np.testing.assert_array_equal(res.result.t, new.result.t)
+        np.testing.assert_array_equal(res.result.q, new.result.q)
+        assert [str(e) for e in res.timeline] == [str(e) for e in new.timeline]
+    assert new.result.t[-1] == pytest.approx(0.3, abs=2e-4)
+    with pytest.raises(TypeError, match="unexpected keyword argument 'check_intervall'"):
+        run_task(paper5, [goal], check_intervall=0.02)
 
 
 # ============================================================================ figures
-def test_figures(paper_online):
-    for fig in (
-        plot_timeline(paper_online, t_range=(2.9, 3.2)),
-        plot_tracking(paper_online, every=200),
-        plot_reconfiguration(paper_online),
-        paper_online.plot_timeline(max_points=500),
-    ):
-        assert isinstance(fig, Figure)
-        assert fig.axes
+#: the events drawn as vertical lines, and the label of the first of each kind
+MARKED = {
+    "onset": "onset",
+    "detection": "detection",
+    "isolation": "isolation",
+    "lock": "lock",
+    "sensor_replaced": "sensor replaced",
+    "resume": "resume",
+    "goal_reached": "goal reached",
+    "safe_stop": "safe stop",
+}
+
+
+def _vertical_lines(ax) -> list[float]:
+    """x of the axvline()s of ``ax`` (lines with x = (a, a) in data, y = (0, 1) in axes)."""
+    out = []
+    for ln in ax.lines:
+        x, y = np.asarray(ln.get_xdata(), float), np.asarray(ln.get_ydata(), float)
+        if x.size == 2 and x[0] == x[1] and list(y) == [0.0, 1.0]:
+            out.append(float(x[0]))
+    return out
+
+
+def _horizontal_lines(ax) -> list[float]:
+    out = []
+    for ln in ax.lines:
+        x, y = np.asarray(ln.get_xdata(), float), np.asarray(ln.get_ydata(), float)
+        if y.size == 2 and y[0] == y[1] and list(x) == [0.0, 1.0]:
+            out.append(float(y[0]))
+    return out
+
+
+def _data_lines(ax):
+    return [ln for ln in ax.lines if len(ln.get_xdata()) > 2]
+
+
+def _assert_event_markers(ax, res, *, labelled: bool):
+    marked = [e for e in res.timeline if e.kind in MARKED]
+    assert _vertical_lines(ax) == pytest.approx([e.t for e in marked], abs=1e-12)
+    if labelled:
+        labels = [t.get_text() for t in ax.get_legend().get_texts()]
+        kinds = list(dict.fromkeys(e.kind for e in marked))
+        assert [lb for lb in labels if lb in MARKED.values()] == [MARKED[k] for k in kinds]
+
+
+def test_timeline_figure_draws_the_residuals_angles_and_events(paper_online):
+    res, t_range = paper_online, (2.9, 3.2)
+    fig = plot_timeline(res, t_range=t_range)
+    assert fig.get_suptitle() == "Fault accommodation: residuals and events"
+    ax_m, ax_r, ax_q = fig.axes
+    assert ax_m.get_ylabel() == "momentum residual (N m)"
+    assert ax_r.get_ylabel().startswith("|r| / threshold") and ax_r.get_yscale() == "log"
+    assert ax_q.get_ylabel() == "joint angle (deg)" and ax_q.get_xlabel() == "t (s)"
+    for ax in fig.axes:
+        assert ax.get_xlim() == pytest.approx(t_range)
+    r = res.result
+    sel = (r.t >= t_range[0]) & (r.t <= t_range[1])  # 3001 samples: all drawn (< max_points)
+    # one line per joint: the momentum residual (N m), the angles (deg), as recorded
+    lines = _data_lines(ax_m)
+    assert [ln.get_label() for ln in lines] == [f"joint {j}" for j in range(1, 6)]
+    for j, ln in enumerate(lines):
+        np.testing.assert_array_equal(ln.get_xdata(), r.t[sel])
+        np.testing.assert_array_equal(ln.get_ydata(), r.r_momentum[sel, j])
+    assert sorted(_horizontal_lines(ax_m)) == [-THR["momentum"], THR["momentum"]]
+    lines = _data_lines(ax_q)
+    assert [ln.get_label() for ln in lines] == [f"q{j}" for j in range(1, 6)]
+    for j, ln in enumerate(lines):
+        np.testing.assert_allclose(ln.get_ydata(), np.degrees(r.q[sel, j]), rtol=0, atol=1e-12)
+    # innovation then bank, |r| / threshold per joint, and the threshold at 1
+    lines = _data_lines(ax_r)
+    assert len(lines) == 10
+    for k, (fam, a) in enumerate((("innovation", r.r_innovation), ("observer_bank", r.r_bank))):
+        for j in range(5):
+            want = np.maximum(np.abs(a[sel, j]) / THR[fam], 1e-6)
+            np.testing.assert_allclose(lines[5 * k + j].get_ydata(), want, rtol=1e-12)
+    assert _horizontal_lines(ax_r) == [1.0]
+    # the events on every axes, labelled once on the top one
+    _assert_event_markers(ax_m, res, labelled=True)
+    _assert_event_markers(ax_r, res, labelled=False)
+    _assert_event_markers(ax_q, res, labelled=False)
+    # the isolation of joint 3 crosses the threshold in the window
+    iso = res.first("isolation").t
+    assert np.abs(r.r_momentum[(r.t >= 3.0) & (r.t <= iso), 2]).max() > THR["momentum"]
+    # at most about max_points samples per line over the whole run
+    fig = paper_online.plot_timeline(max_points=500)
+    n = [len(ln.get_xdata()) for ln in _data_lines(fig.axes[0])]
+    assert len(n) == 5 and all(500 <= k < 1000 for k in n)
+    assert fig.axes[0].get_xlim()[1] >= r.t[-1] - 0.1
+
+
+def test_tracking_figure_draws_the_path_the_error_and_events(paper_online):
+    res = paper_online
+    fig = plot_tracking(res, every=200)
+    assert fig.get_suptitle() == "End-effector path and position error"
+    ax3, ax2 = fig.axes
+    assert (ax3.get_xlabel(), ax3.get_ylabel(), ax3.get_zlabel()) == ("x (m)", "y (m)", "z (m)")
+    (path,) = ax3.lines
+    _, p = res.end_effector(200)
+    np.testing.assert_allclose(np.array(path.get_data_3d()).T, p, rtol=0, atol=1e-15)
+    assert ax3.texts[0].get_text().strip() == "0"  # the goal, by its index
+    assert [t.get_text() for t in ax3.get_legend().get_texts()] == [
+        "end effector",
+        "planned (accommodated)",
+    ]
+    assert ax2.get_xlabel() == "t (s)" and ax2.get_ylabel() == "position error (mm)"
+    assert ax2.get_yscale() == "log"
+    err_line = _data_lines(ax2)[0]
+    assert err_line.get_label() == "|P − planned|"
+    t, err = res.position_error(200)
+    np.testing.assert_array_equal(err_line.get_xdata(), t)
+    np.testing.assert_allclose(err_line.get_ydata(), np.maximum(err, 1e-7) * 1000, rtol=1e-12)
+    assert _horizontal_lines(ax2) == [1.0]  # the 1 mm tolerance
+    _assert_event_markers(ax2, res, labelled=True)
+    # drawn: far from the goal at the start, within 1 mm after the lock
+    y = np.asarray(err_line.get_ydata())
+    assert y[0] > 100.0 and y[t > res.first("lock").t + 2.0].max() < 1.0
+
+
+def test_reconfiguration_figure_draws_the_arm_before_and_after(paper_online, paper5):
+    res = paper_online
+    fig = plot_reconfiguration(res)
+    assert fig.get_suptitle() == "Goal 0: before and after the reconfiguration"
+    g = res.goals[0]
+    lock = f"joint 3 at {res.lock_angles_deg[3]:.2f}°"
+    ax3 = fig.axes[0]
+    labels = [t.get_text() for t in ax3.get_legend().get_texts()]
+    assert labels == ["before (healthy)", "target", f"after ({lock})"]
+    # each arm drawn from the base to its end effector: the healthy configuration and the
+    # accommodated one, both at the goal
+    arms = {ln.get_label(): np.array(ln.get_data_3d()).T for ln in ax3.lines}
+    before, after = arms["before (healthy)"], arms[f"after ({lock})"]
+    np.testing.assert_allclose(before[-1], paper5.position(g.q_nominal), atol=1e-12)
+    np.testing.assert_allclose(after[-1], paper5.position(g.q_target), atol=1e-12)
+    np.testing.assert_allclose(before[0], after[0], atol=1e-15)
+    assert np.linalg.norm(after[-1] - g.goal.position) < 1e-3
+    assert not np.allclose(g.q_nominal, g.q_target)  # the configuration did change
