@@ -154,12 +154,125 @@ def test_outputs(local, tmp_path):
     assert len(table) == 35 and set(MEASURED_COLUMNS) <= set(table.columns)
 
 
+def _hlines(ax) -> list[float]:
+    """y of the horizontal lines drawn across the axes (axhline)."""
+    return sorted(
+        float(ln.get_ydata()[0])
+        for ln in ax.lines
+        if list(ln.get_xdata()) == [0, 1] and ln.get_ydata()[0] == ln.get_ydata()[1]
+    )
+
+
+def _vlines(ax) -> list[float]:
+    """x of the vertical lines drawn across the axes (axvline)."""
+    return sorted(
+        float(ln.get_xdata()[0])
+        for ln in ax.lines
+        if list(ln.get_ydata()) == [0, 1] and ln.get_xdata()[0] == ln.get_xdata()[1]
+    )
+
+
 def test_figures(local):
     for fig in (delay_figure(local), roc_figure(local), confusion_figure(local)):
         assert isinstance(fig, Figure) and fig.axes
     sim, thr = example_run(local, t_end=0.35)
     fig = example_residuals_figure(sim, thr, onset=0.24)
     assert isinstance(fig, Figure) and len(fig.axes) == 4
+
+
+def test_delay_figure_draws_every_detected_delay(local):
+    ax = delay_figure(local).axes[0]
+    delays = {
+        m: sorted(
+            1e3 * r["delay_s"]
+            for r in local.faulty_runs
+            if r["fault_model"] == m and r["outcome"] == "detected"
+        )
+        for m in local.spec.fault_models
+    }
+    drawn = [m for m in local.spec.fault_models if delays[m]]
+    assert [t.get_text() for t in ax.get_xticklabels()] == [m.replace("_", "\n") for m in drawn]
+    # one scatter per model over its box, the points at the delays (ms)
+    assert len(ax.collections) == len(drawn)
+    for p, (m, pts) in enumerate(zip(drawn, ax.collections, strict=True)):
+        xy = pts.get_offsets()
+        np.testing.assert_allclose(sorted(xy[:, 1]), delays[m])
+        assert np.all(np.abs(xy[:, 0] - p) <= 0.15)
+    assert ax.get_yscale() == "log" and ax.get_ylabel() == "detection delay (ms)"
+
+
+def test_roc_figure_draws_the_roc_of_each_family_set(local):
+    ax = roc_figure(local).axes[0]
+    fams = list(local.spec.families)
+    sets = [fams, ["luenberger"], *[[f] for f in fams]]
+    scales = np.geomspace(0.25, 20.0, 40)
+    hours = local.false_alarms()["fault_free_hours"]
+    curves = {ln.get_label(): ln for ln in ax.lines if not ln.get_label().startswith("_")}
+    assert list(curves) == [" + ".join(s) for s in sets]
+    for s in sets:
+        ln = curves[" + ".join(s)]
+        roc = local.roc(families=s, scales=scales)
+        np.testing.assert_array_equal(ln.get_ydata(), roc["detection_probability"])
+        np.testing.assert_array_equal(
+            ln.get_xdata(), np.maximum(roc["false_alarm_rate_per_h"], 0.5 / hours)
+        )
+        assert np.all(np.diff(ln.get_ydata()) <= 0)  # scales ascending: P_D falls
+    # the calibrated thresholds (scale 1) marked on each curve
+    dots = [ln for ln in ax.lines if ln.get_label().startswith("_") and len(ln.get_xdata()) == 1]
+    assert len(dots) == len(sets)
+    for s, dot in zip(sets, dots, strict=True):
+        assert dot.get_ydata()[0] == local.roc(families=s, scales=[1.0])["detection_probability"][0]
+    assert ax.get_xscale() == "log" and ax.get_ylabel() == "detection probability"
+    assert ax.get_xlabel().startswith("false alarms per hour")
+
+
+def test_roc_runs_from_nothing_to_everything(local):
+    """Scaled to nothing, every threshold is crossed (P_D = 1, every interval alarms); scaled
+    to infinity, none is (P_D = 0, no alarm); monotone in between."""
+    roc = local.roc(scales=[1e-12, 0.25, 0.5, 1.0, 2.0, 8.0, 1e12])
+    pd, fa = roc["detection_probability"], roc["false_alarm_fraction"]
+    assert (pd[0], fa[0]) == (1.0, 1.0)
+    assert (pd[-1], fa[-1]) == (0.0, 0.0) and roc["false_alarm_rate_per_h"][-1] == 0.0
+    assert np.all(np.diff(pd) <= 0) and np.all(np.diff(fa) <= 0)
+
+
+def test_confusion_figure_shows_the_counts(local):
+    ax = confusion_figure(local).axes[0]
+    t_lab, p_lab, c = local.confusion_matrix()
+    cols = [i for i, lab in enumerate(p_lab) if c[:, i].any() or not lab.startswith("unknown")]
+    c = c[:, cols]
+    assert [t.get_text() for t in ax.get_xticklabels()] == [p_lab[i] for i in cols]
+    assert [t.get_text() for t in ax.get_yticklabels()] == t_lab
+    np.testing.assert_array_equal(np.asarray(ax.images[0].get_array()), np.log1p(c))
+    cells = {
+        (round(t.get_position()[1]), round(t.get_position()[0])): t.get_text() for t in ax.texts
+    }
+    assert cells == {(i, j): str(c[i, j]) for i, j in zip(*np.nonzero(c), strict=True)}
+    assert sum(int(v) for v in cells.values()) == len(local.faulty_runs)  # no run masked here
+    assert (ax.get_xlabel(), ax.get_ylabel()) == ("isolated", "true")
+
+
+def test_example_residuals_figure_divides_by_the_thresholds(local):
+    sim, thr = example_run(local, t_end=0.35)
+    fig = example_residuals_figure(sim, thr, onset=0.24)
+    attr = {
+        "luenberger": "r_luenberger",
+        "momentum": "r_momentum",
+        "innovation": "r_innovation",
+        "observer_bank": "r_bank",
+    }
+    for ax, fam in zip(fig.axes, attr, strict=True):
+        assert ax.get_ylabel() == f"|{fam}| / threshold" and ax.get_yscale() == "log"
+        r = getattr(sim, attr[fam])
+        data = [ln for ln in ax.lines if ln.get_label().startswith("joint")]
+        assert len(data) == r.shape[1]
+        for j, ln in enumerate(data):
+            np.testing.assert_array_equal(ln.get_xdata(), sim.t)
+            np.testing.assert_array_equal(ln.get_ydata(), np.abs(r[:, j] / thr[fam][j]))
+        assert _hlines(ax) == [1.0]  # the threshold, on every panel
+        marks = [0.24] + ([sim.detection.t] if sim.detection is not None else [])
+        assert _vlines(ax) == sorted(marks)
+    assert fig.axes[-1].get_xlabel() == "t (s)"
 
 
 def test_campaign_fills_the_fmeca_measured_columns(local):

@@ -10,8 +10,10 @@ import re
 
 import pytest
 
+from faultarm.faults import FAULT_MODELS
 from faultarm.fmeca import (
-    FAULT_MODELS,
+    FAULT_PARAMETERS,
+    PARAMETER_UNITS,
     PER_JOINT_COMPONENTS,
     RESIDUALS,
     SYSTEM_COMPONENTS,
@@ -23,6 +25,12 @@ from faultarm.fmeca import (
 )
 
 # ------------------------------------------------------------------------------- helpers
+
+
+def _parameters(kind: str) -> set[str]:
+    """The parameter names of a fault model, from the registry."""
+    p = FAULT_MODELS[kind].parameter
+    return set() if p is None else {p}
 
 
 def _toml_value(v) -> str:
@@ -106,7 +114,7 @@ def test_shipped_rows_are_consistent(shipped):
         assert r.rpn == r.severity * r.occurrence * r.detectability
         assert r.rate_source.strip()
         if r.simulated:
-            assert set(r.parameters) == set(FAULT_MODELS[r.fault_model])
+            assert set(r.parameters) == _parameters(r.fault_model)
             assert r.joint is not None
             if r.dangerous:
                 assert r.residual != "none", f"{r.key}: a dangerous simulated row names no residual"
@@ -145,7 +153,7 @@ def test_simulated_scenarios_are_runnable_and_distinct(shipped):
     for s in sc:
         assert set(s) == {"fault_model", "joint", "parameters"}
         assert 1 <= s["joint"] <= 5
-        assert set(s["parameters"]) == set(FAULT_MODELS[s["fault_model"]])
+        assert set(s["parameters"]) == _parameters(s["fault_model"])
         assert all(isinstance(v, float) for v in s["parameters"].values())
     assert {"fault_model": "amplifier_saturation", "joint": 3, "parameters": {"voltage": 5.0}} in sc
     # every simulated row's every magnitude is asked for
@@ -576,3 +584,33 @@ def test_markdown_escapes_pipes(tmp_path):
     assert "a \\| b" in body
     cells = re.split(r"(?<!\\)\|", body)
     assert len(cells) == len(md.splitlines()[0].split("|"))
+
+
+def test_vocabulary_reads_the_registry():
+    assert list(FAULT_PARAMETERS) == list(FAULT_MODELS)
+    for kind, m in FAULT_MODELS.items():
+        assert set(FAULT_PARAMETERS[kind]) == _parameters(kind)
+        if m.parameter is not None:
+            assert PARAMETER_UNITS[m.parameter] == m.unit
+    assert set(PARAMETER_UNITS) == {m.parameter for m in FAULT_MODELS.values()} - {None}
+
+
+def test_html_marks_dangerous_rows_and_cells_carry_the_registry_units(shipped):
+    page = shipped.to_html()
+    assert page.count('<tr class="dangerous">') == sum(r.dangerous for r in shipped.rows)
+    md = shipped.to_markdown(summary=False)
+    header = [h.strip() for h in md.splitlines()[0].strip("|").split("|")]
+    assert "P detect" not in header  # nothing measured yet
+    sat = next(line for line in md.splitlines()[2:] if "| amplifier-saturation@J3 |" in line)
+    assert "amplifier_saturation (voltage = 5; -5 V)" in sat
+    factor = next(line for line in md.splitlines()[2:] if "| cable-motor-broken@J2 |" in line)
+    assert "actuator_effectiveness (factor = 0)" in factor  # dimensionless: no unit
+    measured = shipped.with_measurements(
+        [{"fault_model": "amplifier_saturation", "joint": 3, "detection_probability": 0.875}]
+    )
+    md = measured.to_markdown(summary=False)
+    header = [h.strip() for h in md.splitlines()[0].strip("|").split("|")]
+    i = header.index("P detect")
+    row = next(line for line in md.splitlines()[2:] if "| amplifier-saturation@J3 |" in line)
+    cells = [c.strip() for c in re.split(r"(?<!\\)\|", row.strip("|"))]
+    assert cells[i] == "0.875"

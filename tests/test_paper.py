@@ -2,25 +2,57 @@
 
 import json
 import math
+import re
 
 import numpy as np
 import pytest
 from click.testing import CliRunner
 
 import faultarm as fa
+from faultarm import paper
 from faultarm.cli import main
 
 
 @pytest.fixture(scope="module")
 def paper_out(tmp_path_factory):
+    """The command line's paper run: its output directory, what it printed, and the PaperRun
+    it wrote (kept on the way by wrapping run_paper)."""
     out = tmp_path_factory.mktemp("paper")
-    result = CliRunner().invoke(main, ["paper", "--out", str(out)])
+    runs = []
+    real = paper.run_paper
+
+    def keep(*args, **kw):
+        runs.append(real(*args, **kw))
+        return runs[-1]
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(paper, "run_paper", keep)
+        result = CliRunner().invoke(main, ["paper", "--out", str(out)])
     assert result.exit_code == 0, result.output
-    return out, result.output
+    assert len(runs) == 1
+    return out, result.output, runs[0]
+
+
+def _hlines(ax) -> list[float]:
+    """y of the horizontal lines drawn across the axes (axhline)."""
+    return sorted(
+        float(ln.get_ydata()[0])
+        for ln in ax.lines
+        if list(ln.get_xdata()) == [0, 1] and ln.get_ydata()[0] == ln.get_ydata()[1]
+    )
+
+
+def _vlines(ax) -> list[float]:
+    """x of the vertical lines drawn across the axes (axvline)."""
+    return sorted(
+        float(ln.get_xdata()[0])
+        for ln in ax.lines
+        if list(ln.get_ydata()) == [0, 1] and ln.get_xdata()[0] == ln.get_xdata()[1]
+    )
 
 
 def test_outputs_are_written(paper_out):
-    out, output = paper_out
+    out, output, _ = paper_out
     for name in (
         "report.html",
         "report.md",
@@ -37,7 +69,7 @@ def test_outputs_are_written(paper_out):
 
 
 def test_summary_contract(paper_out):
-    out, _ = paper_out
+    out, _, _ = paper_out
     s = json.loads((out / "summary.json").read_text())
     op, det, acc = s["operating_point"], s["detection"], s["accommodation"]
     # the operating point is the paper's q_e, and its stated P is inconsistent
@@ -97,3 +129,59 @@ def test_summary_contract(paper_out):
     assert on["pitch_error_deg"] == pytest.approx(planned_pitch - op["pitch_deg"], abs=1e-3)
     assert on["recovered_at_s"] is not None and on["recovered_at_s"] >= on["locked_at_s"]
     assert all(math.isfinite(x) for row in s["design"]["Kp"] for x in row)
+
+
+def test_report_holds_the_summary_table_and_every_figure(paper_out):
+    out, _, run = paper_out
+    s = json.loads((out / "summary.json").read_text())
+    md = (out / "report.md").read_text()
+    for a, b in paper.summary_rows(run.summary):
+        assert f"| {a} | {b} |" in md
+    assert paper.summary_rows(s) == paper.summary_rows(run.summary)  # the file says the same
+    figs = re.findall(r"!\[(\w+)\]\((\w+)\.png\)", md)
+    assert {"fig1_operating_point", "fig3_residual", "fdi_confusion"} <= {f for f, _ in figs}
+    for stem, file in figs:
+        assert stem == file and (out / f"{file}.png").stat().st_size > 0
+    html = (out / "report.html").read_text()
+    assert html.count("data:image/png;base64,") == len(figs)
+    assert s["fmeca"]["rows"] == len(run.fmeca.rows)
+    assert s["fdi"]["runs"] == len(run.fdi_campaign.runs)
+
+
+def test_figures_draw_the_runs(paper_out):
+    _, _, run = paper_out
+    figs = paper.figures(run)
+    onset = paper.FAULT_ONSET_S
+    # Fig. 3: the paper's residual per joint, its threshold ±, the onset and the detection
+    ax = figs["fig3_residual"].axes[0]
+    res = run.paper_result
+    joints = [ln for ln in ax.lines if ln.get_label().startswith("joint")]
+    assert len(joints) == 5
+    for j, ln in enumerate(joints):
+        np.testing.assert_array_equal(ln.get_ydata(), res.r_luenberger[:, j])
+    thr = run.paper_thresholds
+    np.testing.assert_array_equal(_hlines(ax), sorted([*thr, *(-thr)]))
+    assert _vlines(ax) == sorted([onset, res.detection.t])
+    assert ax.get_xlabel() == "t (s)" and ax.get_ylabel().endswith("(rad)")
+    # the momentum residual with its own thresholds, in N m
+    ax = figs["fig3_momentum"].axes[0]
+    thr = run.fdi_thresholds["momentum"]
+    np.testing.assert_array_equal(_hlines(ax), sorted([*thr, *(-thr)]))
+    assert ax.get_ylabel() == "momentum residual (N m)"
+    assert _vlines(ax) == sorted([onset, run.fdi_result.detection.t])
+    # trajectories: angles (deg) with the operating point dotted, and voltages
+    ax1, ax2 = figs["trajectories"].axes
+    for j in range(5):
+        np.testing.assert_array_equal(ax1.lines[2 * j].get_ydata(), np.degrees(res.q[:, j]))
+        np.testing.assert_array_equal(ax2.lines[j].get_ydata(), res.v_applied[:, j])
+    np.testing.assert_allclose(_hlines(ax1), sorted(np.degrees(run.operating_point.q_e)))
+    assert (ax1.get_ylabel(), ax2.get_ylabel()) == ("joint angle (deg)", "applied voltage (V)")
+    # the FDI campaign's confusion matrix: one number per non-empty cell, summing to the runs
+    ax = figs["fdi_confusion"].axes[0]
+    _, _, c = run.fdi_campaign.confusion_matrix()
+    assert sorted(int(t.get_text()) for t in ax.texts) == sorted(c[c > 0].tolist())
+    # Fig. 4: nominal, ours with joint 3 locked, and the paper's formula, in the legend
+    labels = [t.get_text() for t in figs["fig4_locked_joint3"].axes[1].get_legend().get_texts()]
+    assert len(labels) == 4  # three configurations and the target
+    prefixes = ("nominal q_e", "target", "joint 3 locked", "paper's formula")
+    assert [lab.startswith(p) for lab, p in zip(labels, prefixes, strict=True)] == [True] * 4
