@@ -8,7 +8,6 @@ Apart from pole placement because both concern the sampled step, not the gains.
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg
 
 
 def rk4_amplification(z: np.ndarray) -> np.ndarray:
@@ -18,6 +17,10 @@ def rk4_amplification(z: np.ndarray) -> np.ndarray:
 
 def zoh(F: np.ndarray, G: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """Exact discretization of ż = F z + G u with u held over dt: (Φ, Γ)."""
+    # imported here: scipy.linalg takes about 0.15 s to import, a cost `import faultarm`
+    # should not pay before the first design
+    import scipy.linalg
+
     nx, nu = G.shape
     aug = np.zeros((nx + nu, nx + nu))
     aug[:nx, :nx] = F
