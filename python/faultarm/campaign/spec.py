@@ -28,7 +28,7 @@ from faultarm.fdi import DETECTION_FAMILIES, THRESHOLD_MARGIN, FDISetup, perturb
 from faultarm.fmeca import load_fmeca
 from faultarm.robot import Robot
 from faultarm.simulation import FAMILIES, Residuals
-from faultarm.tomlfile import where
+from faultarm.tomlfile import first_line_of, where
 
 #: Onset times (s) of the default grid.
 DEFAULT_ONSETS: tuple[float, ...] = (0.3, 3.0)
@@ -371,12 +371,6 @@ def load_campaign_spec(path: str | Path) -> CampaignSpec:
         raise
     except (ValueError, TypeError, KeyError) as e:
         msg = str(e).removeprefix("campaign spec: ")
-        line = None
         m = re.search(r"\['(\w+)'", msg) or re.match(r"(\w+)", msg)
-        if m:
-            key = m.group(1)
-            for k, raw in enumerate(path.read_text().splitlines(), start=1):
-                if raw.split("#")[0].split("=")[0].strip() == key:
-                    line = k
-                    break
+        line = first_line_of(path.read_text(), m.group(1)) if m else None
         raise ScenarioError(f"{where(path, line)}: {msg}") from None
