@@ -4,6 +4,7 @@ faults, re-arming, limits, segmentation of the closed loop, and scenario files."
 
 import dataclasses
 import math
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -71,7 +72,7 @@ def paper_online(paper5, op):
         paper5,
         [goal],
         faults=[Fault("amplifier_saturation", 3, 3.0, 5.0)],
-        options=SupervisorOptions(t_end=6.0),
+        t_end=6.0,
     )
 
 
@@ -172,7 +173,7 @@ def test_paper_case_limits_and_voltages(paper_online):
 # ============================================================================ offline case
 def test_paper_offline_case_joint3_locked_at_zero(paper5, op):
     goal = Goal(op.position, op.pitch, op.yaw, hold=1.0)
-    res = run_task(paper5, [goal], options=SupervisorOptions(locked=[3]))
+    res = run_task(paper5, [goal], locked=[3])
     g = res.goals[0]
     assert res.safe_stop is None and g.status == "reached"
     assert res.locked == {3: 0.0}
@@ -310,7 +311,7 @@ def test_jam_during_a_motion_needs_only_milliseconds_of_rearm_delay(paper5, swee
         paper5,
         Task(sweep_task.goals[:2]),
         faults=[Fault("joint_locked", 2, 1.45)],
-        options=SupervisorOptions(t_end=2.0),
+        t_end=2.0,
     )
     assert [(e.joint, e.detail) for e in res.events("isolation")] == [(2, "actuator fault")]
     assert list(res.locked) == [2]
@@ -372,7 +373,7 @@ def test_unobservable_sensor_loss_is_a_safe_stop(paper5, op):
         paper5,
         [goal],
         faults=[Fault("sensor_offset", 1, 1.0, 0.02)],
-        options=SupervisorOptions(t_end=2.0),
+        t_end=2.0,
     )
     assert res.safe_stop is not None and "not observable" in res.safe_stop
     stop = res.first("safe_stop")
@@ -463,15 +464,19 @@ def test_goals_are_checked_before_anything_runs(paper5, op):
         SupervisorOptions(unreachable="maybe")
     with pytest.raises(ScenarioError, match="sensor_motion"):
         SupervisorOptions(sensor_motion="guess")
-    for name in ("dt", "tolerance", "motion_time", "t_end"):
+    for name in ("dt", "tolerance", "motion_time"):
         with pytest.raises(ScenarioError, match=f"^{name}"):
             SupervisorOptions(**{name: 0.0})
-    with pytest.raises(ScenarioError, match="q0"):
-        run_task(paper5, [Goal(op.position, op.pitch, op.yaw)], options=SupervisorOptions(q0=[0.0]))
+    goal = Goal(op.position, op.pitch, op.yaw)
+    for t_end in (0.0, -1.0, math.inf, math.nan):
+        with pytest.raises(ScenarioError, match=r"^t_end: must be a positive time \(s\), got"):
+            run_task(paper5, [goal], t_end=t_end)
+    with pytest.raises(ScenarioError, match=r"^q0: expected a list of angles \(rad\), got shape"):
+        run_task(paper5, [goal], q0=np.zeros((5, 1)))
+    with pytest.raises(ScenarioError, match="^q0: expected 5 finite angles"):
+        run_task(paper5, [goal], q0=[0.0])
     with pytest.raises(ScenarioError, match="locked: joint 6"):
-        run_task(
-            paper5, [Goal(op.position, op.pitch, op.yaw)], options=SupervisorOptions(locked=[6])
-        )
+        run_task(paper5, [goal], locked=[6])
 
 
 def test_unreachable_stop_policy(paper5, sweep_task):
@@ -479,7 +484,8 @@ def test_unreachable_stop_policy(paper5, sweep_task):
         paper5,
         sweep_task,
         faults=[Fault("amplifier_saturation", 1, 1.0, 5.0)],
-        options=SupervisorOptions(unreachable="stop", t_end=3.0),
+        t_end=3.0,
+        options=SupervisorOptions(unreachable="stop"),
     )
     assert res.safe_stop is not None and "out of the locked arm's reach" in res.safe_stop
     assert res.safe_stop.startswith("goal 1")
@@ -498,7 +504,9 @@ def test_lock_angle_read_with_sparse_recording(paper5, op):
         paper5,
         [goal],
         faults=[Fault("amplifier_saturation", 3, 0.3, 5.0)],
-        options=SupervisorOptions(q0=op.q_e, t_end=1.0, record_every=7),
+        q0=op.q_e,
+        t_end=1.0,
+        options=SupervisorOptions(record_every=7),
     )
     assert list(res.locked) == [3]
     assert abs(res.lock_angle - math.degrees(op.q_e[2])) < 0.1
@@ -559,7 +567,7 @@ def test_public_names_are_exported():
 # ============================================================================ options
 def test_options_defaults_and_immutability():
     o = SupervisorOptions()
-    assert (o.dt, o.t_end, o.q0, o.locked) == (1e-4, None, None, None)
+    assert o.dt == 1e-4
     assert (o.tolerance, o.motion_time, o.check_interval) == (1e-3, 2.0, 0.05)
     assert (o.rearm_delay, o.sensor_rearm_delay) == (0.01, 0.15)
     assert (o.voltage_margin, o.max_observer_gain) == (0.9, 2e4)
@@ -567,25 +575,39 @@ def test_options_defaults_and_immutability():
     assert (o.sensor_motion, o.unreachable, o.record_every, o.branch) == ("lock", "nearest", 1, 1)
     assert o.controller_poles is None and o.observer_poles is None
     with pytest.raises(dataclasses.FrozenInstanceError):
-        o.t_end = 1.0  # type: ignore[misc]
+        o.dt = 1.0  # type: ignore[misc]
     # sequences become tuples, so that options compare by value
-    a = SupervisorOptions(q0=np.zeros(5), locked=[3], controller_poles=[-1.0, -2.0])
-    assert a.q0 == (0.0,) * 5 and a.locked == (3,) and a.controller_poles == (-1.0, -2.0)
-    assert a == SupervisorOptions(q0=[0, 0, 0, 0, 0], locked=(3,), controller_poles=(-1.0, -2.0))
-    assert dataclasses.replace(o, t_end=2.0).t_end == 2.0
+    a = SupervisorOptions(controller_poles=np.array([-1.0, -2.0]), observer_poles=[-3.0])
+    assert a.controller_poles == (-1.0, -2.0) and a.observer_poles == (-3.0,)
+    assert a == SupervisorOptions(controller_poles=(-1.0, -2.0), observer_poles=(-3.0,))
+    assert dataclasses.replace(o, check_interval=0.02).check_interval == 0.02
+    # the run's own inputs are arguments of run_task, not options
+    names = {f.name for f in dataclasses.fields(SupervisorOptions)}
+    assert not names & {"q0", "t_end", "locked"}
+    for name in ("q0", "t_end", "locked"):
+        with pytest.raises(TypeError):
+            SupervisorOptions(**{name: None})
 
 
 def test_old_keyword_arguments_are_merged_into_the_options(paper5, op):
-    """run_task(..., t_end=...) as before the options object: the same run, with a
-    DeprecationWarning naming the replacement; options and keywords merge, keywords last;
-    an unknown name is an error, as for any function."""
+    """run_task(..., check_interval=...) as before the options object: the same run, with a
+    DeprecationWarning naming the replacement (and only the options among the arguments);
+    options and keywords merge, keywords last; an unknown name is an error, as for any
+    function."""
     goal = Goal(op.position, op.pitch, op.yaw, hold=0.05)
-    new = run_task(paper5, [goal], options=SupervisorOptions(t_end=0.3, check_interval=0.02))
-    with pytest.warns(DeprecationWarning, match=r"options=SupervisorOptions\(t_end=\.\.\."):
+    new = run_task(paper5, [goal], t_end=0.3, options=SupervisorOptions(check_interval=0.02))
+    with pytest.warns(
+        DeprecationWarning,
+        match=r"^run_task\(check_interval=\.\.\.\): pass options=SupervisorOptions\(check_int",
+    ):
         old = run_task(paper5, [goal], t_end=0.3, check_interval=0.02)
-    with pytest.warns(DeprecationWarning):
+    with pytest.warns(DeprecationWarning, match=r"^run_task\(record_every=\.\.\.\)"):
         mixed = run_task(
-            paper5, [goal], options=SupervisorOptions(t_end=9.0, check_interval=0.02), t_end=0.3
+            paper5,
+            [goal],
+            t_end=0.3,
+            options=SupervisorOptions(check_interval=0.02, record_every=7),
+            record_every=1,
         )
     for res in (old, mixed):
         np.testing.assert_array_equal(res.result.t, new.result.t)
@@ -594,6 +616,23 @@ def test_old_keyword_arguments_are_merged_into_the_options(paper5, op):
     assert new.result.t[-1] == pytest.approx(0.3, abs=2e-4)
     with pytest.raises(TypeError, match="unexpected keyword argument 'check_intervall'"):
         run_task(paper5, [goal], check_intervall=0.02)
+
+
+def test_start_horizon_and_locked_joints_are_arguments_without_a_warning(paper5, op):
+    """q0, t_end and locked are the run's own inputs: given to run_task directly, no
+    DeprecationWarning (nor any other warning), and they take effect."""
+    goal = Goal(op.position, op.pitch, op.yaw, hold=0.05)
+    q0 = paper5.configurations["home"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        res = run_task(paper5, [goal], q0=q0, t_end=0.2, locked=[3])
+        plain = run_task(paper5, [goal], t_end=0.2, options=SupervisorOptions())
+    np.testing.assert_array_equal(res.result.q[0], q0)
+    assert res.result.t[-1] == pytest.approx(0.2, abs=2e-4)
+    assert res.locked == {3: float(q0[2])}
+    assert np.all(res.result.q[:, 2] == q0[2])
+    assert res.first("lock").t == 0.0
+    assert plain.result.t[-1] == pytest.approx(0.2, abs=2e-4) and plain.locked == {}
 
 
 # ============================================================================ figures

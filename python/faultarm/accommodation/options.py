@@ -1,12 +1,10 @@
-"""The supervisor's options: run length, arrival, re-arming, admissible targets, policies."""
+"""The supervisor's options: step, arrival, re-arming, admissible targets, policies."""
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-
-import numpy as np
 
 from faultarm.errors import ScenarioError
 
@@ -25,18 +23,14 @@ class SupervisorOptions:
     """How :func:`~faultarm.accommodation.run_task` runs and supervises a task.
 
     Every option has a default; change one with ``SupervisorOptions(check_interval=0.02)`` or
-    ``dataclasses.replace(options, t_end=6.0)``. The values are checked when the options are
-    made (:class:`~faultarm.errors.ScenarioError`); ``q0`` and ``locked`` are checked against
-    the robot by :func:`~faultarm.accommodation.run_task`.
+    ``dataclasses.replace(options, tolerance=5e-4)``. The values are checked when the options
+    are made (:class:`~faultarm.errors.ScenarioError`). The run's own inputs, its start ``q0``,
+    horizon ``t_end`` and joints ``locked`` from t = 0, are not options but keyword arguments
+    of :func:`~faultarm.accommodation.run_task`.
 
     Attributes
     ----------
     dt : simulation step (s).
-    t_end : stop the run at this time (s); None: at the end of the last hold. After the last
-        goal the arm holds it until ``t_end``.
-    q0 : (n,) initial configuration at rest (rad); None: ``robot.configurations["home"]``.
-    locked : joints (1-based) braked from t = 0 at their angle in ``q0`` (the paper's offline
-        case: joint 3 locked at 0 from the start); None or () for none.
     tolerance : a goal is reached at the first sample where the end effector, from the
         measurements (the estimate for a lost sensor), is within this distance (m) of the
         planned position.
@@ -71,9 +65,6 @@ class SupervisorOptions:
     """
 
     dt: float = 1e-4
-    t_end: float | None = None
-    q0: Sequence[float] | None = None
-    locked: Sequence[int] | None = None
     tolerance: float = 1e-3
     motion_time: float = 2.0
     check_interval: float = 0.05
@@ -94,9 +85,6 @@ class SupervisorOptions:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ScenarioError(f"{name}: must be positive, got {v}")
-        t_end = self.t_end
-        if t_end is not None and not (math.isfinite(t_end) and t_end > 0):
-            raise ScenarioError(f"t_end: must be a positive time (s), got {t_end}")
         for name in ("rearm_delay", "sensor_rearm_delay"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
@@ -106,13 +94,6 @@ class SupervisorOptions:
         if self.unreachable not in UNREACHABLE_POLICIES:
             raise ScenarioError(f"unreachable: 'nearest' or 'stop', got {self.unreachable!r}")
         # sequences as tuples: the options stay immutable and comparable
-        if self.q0 is not None:
-            q0 = np.asarray(self.q0, dtype=float)
-            if q0.ndim != 1:
-                raise ScenarioError(f"q0: expected a list of angles (rad), got shape {q0.shape}")
-            object.__setattr__(self, "q0", tuple(q0))
-        if self.locked is not None:
-            object.__setattr__(self, "locked", tuple(self.locked))
         for name in ("controller_poles", "observer_poles"):
             v = getattr(self, name)
             if v is not None:

@@ -1,8 +1,8 @@
 """A scenario file (``accommodation = true``) run under the supervisor.
 
 The scenario is read by :mod:`faultarm.scenario`, which calls :func:`run_scenario` here; this
-module only turns the scenario's goals and settings into a :class:`Task` and
-:class:`SupervisorOptions` (it takes the scenario as it is and does not import
+module only turns the scenario's goals and settings into a :class:`Task`, the run's start and
+horizon, and :class:`SupervisorOptions` (it takes the scenario as it is and does not import
 :mod:`faultarm.scenario`, a layer above).
 """
 
@@ -82,10 +82,10 @@ def run_scenario(scenario) -> SimulationResult:
         sensors=scenario.sensors,
         residuals=scenario.residuals,
         decision=decision,
+        q0=scenario.q_start,
+        t_end=scenario.t_end,
         options=SupervisorOptions(
             dt=scenario.dt,
-            t_end=scenario.t_end,
-            q0=scenario.q_start,
             record_every=scenario.record_every,
             controller_poles=scenario.controller_poles,
             observer_poles=scenario.observer_poles,

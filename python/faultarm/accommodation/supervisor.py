@@ -77,7 +77,9 @@ class _Supervisor:
         sensors,
         residuals,
         decision,
-        q0,
+        q0: np.ndarray,
+        t_end: float | None,
+        locked: list[int],
         options: SupervisorOptions,
     ):
         self.robot = robot
@@ -86,7 +88,7 @@ class _Supervisor:
         self.options = options
         self.planner = Planner(robot, options)
         self.dt = float(options.dt)
-        self.t_end = math.inf if options.t_end is None else float(options.t_end)
+        self.t_end = math.inf if t_end is None else float(t_end)
         self.tol = float(options.tolerance)
         self.motion_time = float(options.motion_time)
         self.check_interval = float(options.check_interval)
@@ -121,11 +123,7 @@ class _Supervisor:
                 raise ScenarioError(f"goal {rep.index}: {problem}")
             rep.q_nominal = sol.q.copy()
             hint = sol.q
-        locked = options.locked
-        self.initial_locked = [] if locked is None else sorted({int(j) for j in locked})
-        for j in self.initial_locked:
-            if not 1 <= j <= robot.n:
-                raise ScenarioError(f"locked: joint {j} does not exist (1..{robot.n})")
+        self.initial_locked = list(locked)
         self.sensors = sensors
         self.residuals = residuals
         self.record_every = int(options.record_every)
@@ -515,6 +513,9 @@ def run_task(
     sensors: Sensors | None = None,
     residuals: Residuals | None = None,
     decision: Decision | None = None,
+    q0: Sequence[float] | None = None,
+    t_end: float | None = None,
+    locked: Iterable[int] | None = None,
     options: SupervisorOptions | None = None,
     **legacy,
 ) -> AccommodationResult:
@@ -529,8 +530,13 @@ def run_task(
     residuals : residual generators (default :meth:`Residuals.fdi`: momentum, nonlinear
         observer innovation, observer bank, which isolate actuator from sensor faults).
     decision : the FDI decision (default :func:`default_decision`).
-    options : step, horizon, start, tolerance, re-arming, margins and policies
-        (:class:`SupervisorOptions`; default: its defaults).
+    q0 : (n,) start configuration, at rest (rad); None: ``robot.configurations["home"]``.
+    t_end : stop the run at this time (s); None: at the end of the last hold. After the last
+        goal the arm holds it until ``t_end``.
+    locked : joints (1-based) braked from t = 0 at their angle in ``q0`` (the paper's offline
+        case: joint 3 locked at 0 from the start); None or () for none.
+    options : step, tolerance, re-arming, margins and policies (:class:`SupervisorOptions`;
+        default: its defaults).
     **legacy : the fields of :class:`SupervisorOptions` as keyword arguments
         (``check_interval=0.02``), accepted for one release with a DeprecationWarning and
         merged into ``options``; any other name raises TypeError.
@@ -544,21 +550,29 @@ def run_task(
     ScenarioError
         A goal not reachable by the healthy arm, or whose nominal configuration is outside the
         joint limits or needs more than ``voltage_margin`` of an amplifier's limit; a start
-        ``q0`` outside the limits; joints to lock that do not exist.
+        ``q0`` that is not n angles or is outside the limits; a horizon ``t_end`` that is not a
+        positive time; joints to lock that do not exist.
     """
     options = _merge_options(options, legacy)
     if not isinstance(task, Task):
         task = Task(tuple(task))
-    q0 = options.q0
+    if t_end is not None and not (math.isfinite(t_end) and t_end > 0):
+        raise ScenarioError(f"t_end: must be a positive time (s), got {t_end}")
     if q0 is None:
         if "home" not in robot.configurations:
             raise ScenarioError(f"q0: {robot.name} has no 'home' configuration; give q0")
         q0 = robot.configurations["home"]
     q0 = np.asarray(q0, dtype=float)
+    if q0.ndim != 1:
+        raise ScenarioError(f"q0: expected a list of angles (rad), got shape {q0.shape}")
     if q0.shape != (robot.n,) or not np.all(np.isfinite(q0)):
         raise ScenarioError(f"q0: expected {robot.n} finite angles (rad)")
     if limit_violations(robot, q0):
         raise ScenarioError("q0: outside the joint limits of eq. 6")
+    locked = [] if locked is None else sorted({int(j) for j in locked})
+    for j in locked:
+        if not 1 <= j <= robot.n:
+            raise ScenarioError(f"locked: joint {j} does not exist (1..{robot.n})")
     decision = decision if decision is not None else default_decision()
     sup = _Supervisor(
         robot,
@@ -568,6 +582,8 @@ def run_task(
         residuals=residuals if residuals is not None else Residuals.fdi(),
         decision=decision,
         q0=q0,
+        t_end=t_end,
+        locked=locked,
         options=options,
     )
     sup.run()

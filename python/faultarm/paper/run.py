@@ -134,7 +134,8 @@ def run_paper(robot: Robot | None = None, *, seed: int = 0) -> PaperRun:
         sensors=sensors,
         residuals=residuals,
         decision=Decision(thresholds=dict(fdi_thr)),
-        options=accommodation.SupervisorOptions(q0=q_home, t_end=ONLINE_T_END_S),
+        q0=q_home,
+        t_end=ONLINE_T_END_S,
     )
     summary = build_summary(
         robot, op, d, fault_free, paper_result, fdi_result, paper_thr, fdi_thr, case, settle
