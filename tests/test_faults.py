@@ -6,7 +6,6 @@ import pytest
 
 from faultarm import _core
 from faultarm.errors import ScenarioError
-from faultarm.fdi.signatures import EQUIVALENT_INPUT
 from faultarm.faults import (
     ACTUATOR_FAULTS,
     FAULT_MODELS,
@@ -15,6 +14,7 @@ from faultarm.faults import (
     fault_class,
     fault_model,
 )
+from faultarm.fdi.signatures import EQUIVALENT_INPUT
 
 
 def test_registry_is_the_cores_list_in_the_cores_order():
