@@ -551,13 +551,14 @@ def test_public_names_are_exported():
     for name in ("AccommodationResult", "Goal", "GoalReport", "Task", "TimelineEvent", "run_task"):
         assert getattr(faultarm, name) is getattr(accommodation, name)
         assert name in faultarm.__all__
-    # every name of the module before it became a package, from the package
+    # every name of the module before it became a package, from the package, but
+    # run_scenario: scenario files run through faultarm.scenario, the layer above
     old = {
         "Goal", "Task", "TimelineEvent", "GoalReport", "AccommodationResult", "run_task",
-        "run_scenario", "default_decision", "plot_timeline", "plot_tracking",
-        "plot_reconfiguration",
+        "default_decision", "plot_timeline", "plot_tracking", "plot_reconfiguration",
     }  # fmt: skip
     assert old <= set(accommodation.__all__)
+    assert "run_scenario" not in accommodation.__all__
     for name in accommodation.__all__:
         assert getattr(accommodation, name) is not None
     assert accommodation.EVENT_KINDS[0] == "goal_start"

@@ -9,9 +9,7 @@ whole run, a timeline of events and what was achieved and given up for each goal
 
 Modules, imports pointing down this list only:
 
-* :mod:`~faultarm.accommodation.scenario_run`: :func:`run_scenario` (scenario files with
-  ``accommodation = true``).
-* :mod:`~faultarm.accommodation.supervisor`: :func:`run_task`, :func:`default_decision`.
+* :mod:`~faultarm.accommodation.supervisor`: :func:`run_task`.
 * :mod:`~faultarm.accommodation.report`: :class:`TimelineEvent`, :class:`GoalReport`,
   :class:`AccommodationResult`, :data:`EVENT_KINDS`, and the figures :func:`plot_timeline`,
   :func:`plot_tracking`, :func:`plot_reconfiguration`.
@@ -19,6 +17,8 @@ Modules, imports pointing down this list only:
   a target, the re-design (memoized).
 * :mod:`~faultarm.accommodation.options`: :class:`SupervisorOptions`.
 * :mod:`~faultarm.accommodation.task`: :class:`Goal`, :class:`Task`.
+
+Scenario files with ``accommodation = true`` run through :mod:`faultarm.scenario.run`.
 
 Measurements behind the supervisor's delays and margins, what a locked joint gives up, and
 what the core could still do: ``docs/accommodation.md``.
@@ -34,9 +34,9 @@ from faultarm.accommodation.report import (
     plot_timeline,
     plot_tracking,
 )
-from faultarm.accommodation.scenario_run import run_scenario
-from faultarm.accommodation.supervisor import default_decision, run_task
+from faultarm.accommodation.supervisor import run_task
 from faultarm.accommodation.task import Goal, Task
+from faultarm.fdi import default_decision  # its home is faultarm.fdi; kept here for one release
 
 __all__ = [
     "Goal",
@@ -47,7 +47,6 @@ __all__ = [
     "SupervisorOptions",
     "EVENT_KINDS",
     "run_task",
-    "run_scenario",
     "default_decision",
     "plot_timeline",
     "plot_tracking",

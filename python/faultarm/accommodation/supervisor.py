@@ -51,17 +51,12 @@ from faultarm.accommodation.task import Goal, Task
 from faultarm.design import Design
 from faultarm.errors import ScenarioError
 from faultarm.faults import Fault
+from faultarm.fdi import default_decision
 from faultarm.kinematics import IKSolution, inverse_kinematics, limit_violations
 from faultarm.robot import Robot
 from faultarm.simulation import ClosedLoop, Decision, Residuals, Sensors, SimulationResult
 
-__all__ = ["run_task", "default_decision"]
-
-
-def default_decision() -> Decision:
-    """The FDI decision used by default: momentum 1.5 N m, innovation 5e-4 rad, observer
-    bank 2e-3 rad, armed from t = 0 (no false alarm on paper5's motions from home)."""
-    return Decision(thresholds={"momentum": 1.5, "innovation": 5e-4, "observer_bank": 2e-3})
+__all__ = ["run_task"]
 
 
 class _Supervisor:

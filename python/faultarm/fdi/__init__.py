@@ -31,6 +31,7 @@ from faultarm.fdi.thresholds import (
     apply_threshold_rule,
     calibrate_thresholds,
     calibration_seeds,
+    default_decision,
     thresholds_from_peaks,
 )
 
@@ -50,6 +51,7 @@ __all__ = [
     "apply_threshold_rule",
     "calibrate_thresholds",
     "calibration_seeds",
+    "default_decision",
     "fault_class",
     "expected_isolation",
     "SignatureTable",

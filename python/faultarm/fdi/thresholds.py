@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from faultarm.fdi.setup import FDISetup
-from faultarm.simulation import FAMILIES
+from faultarm.simulation import FAMILIES, Decision
 
 #: Residual families that take part in the decision (the paper's ``luenberger`` residual is
 #: computed and recorded for comparison only).
@@ -37,6 +37,16 @@ THRESHOLD_FLOORS: dict[str, float | str] = {
     "observer_bank": "3 counts",
     "luenberger": "3 counts",
 }
+
+
+def default_decision() -> Decision:
+    """The FDI decision used where none is given (the supervisor, accommodated scenarios):
+    momentum 1.5 N m, innovation 5e-4 rad, observer bank 2e-3 rad, armed from t = 0.
+
+    These are fixed numbers chosen on paper5, with no false alarm on its motions from home;
+    for another arm, calibrate (:func:`calibrate_thresholds`).
+    """
+    return Decision(thresholds={"momentum": 1.5, "innovation": 5e-4, "observer_bank": 2e-3})
 
 
 def apply_threshold_rule(peak, margin: float, floor) -> np.ndarray:

@@ -14,7 +14,6 @@ from typing import Any
 
 import numpy as np
 
-from faultarm import accommodation
 from faultarm.design import DEFAULT_CONTROLLER_POLES, DEFAULT_OBSERVER_POLES, design
 from faultarm.errors import DesignError, ScenarioError
 from faultarm.faults import Fault
@@ -22,7 +21,8 @@ from faultarm.kinematics import solve_or_raise
 from faultarm.robot import Robot
 from faultarm.scenario import keys, tables
 from faultarm.scenario.context import _Ctx
-from faultarm.simulation import ClosedLoop, Decision, Residuals, Sensors, SimulationResult
+from faultarm.scenario.run import run_goals, run_supervised
+from faultarm.simulation import Decision, Residuals, Sensors, SimulationResult
 
 
 @dataclass(frozen=True)
@@ -147,31 +147,7 @@ class Scenario:
         """Simulate the scenario: each goal is reached by a point-to-point motion and held for
         its hold time (the last one until ``t_end``). With ``accommodation = true`` the
         supervisor of :mod:`faultarm.accommodation` handles isolated faults."""
-        if self.accommodation:
-            return accommodation.run_scenario(self)
-        r = self.robot
-        q0 = self.q_start
-        first = self.design_for(self.goal_q(self.goals[0]))
-        cl = ClosedLoop(
-            r,
-            first,
-            np.concatenate([q0, np.zeros(r.n)]),
-            faults=self.faults,
-            sensors=self.sensors,
-            residuals=self.residuals,
-            decision=self.decision,
-            record_every=self.record_every,
-        )
-        t = 0.0
-        for k, goal in enumerate(self.goals):
-            if k > 0:
-                cl.reconfigure(self.design_for(self.goal_q(goal)))
-            last = k == len(self.goals) - 1
-            t = self.t_end if last else min(self.t_end, t + goal.hold)
-            cl.run(t)
-            if t >= self.t_end:
-                break
-        return cl.result()
+        return run_supervised(self) if self.accommodation else run_goals(self)
 
 
 def run_scenario(scenario: Scenario) -> SimulationResult:

@@ -1,10 +1,5 @@
-"""A scenario file (``accommodation = true``) run under the supervisor.
-
-The scenario is read by :mod:`faultarm.scenario`, which calls :func:`run_scenario` here; this
-module only turns the scenario's goals and settings into a :class:`Task`, the run's start and
-horizon, and :class:`SupervisorOptions` (it takes the scenario as it is and does not import
-:mod:`faultarm.scenario`, a layer above).
-"""
+"""How a scenario runs: goal after goal on the closed loop, or under the supervisor of
+:mod:`faultarm.accommodation` (``accommodation = true``)."""
 
 from __future__ import annotations
 
@@ -13,20 +8,47 @@ from dataclasses import replace
 
 import numpy as np
 
-from faultarm.accommodation.options import SupervisorOptions
+from faultarm.accommodation import Goal, SupervisorOptions, Task, run_task
 from faultarm.accommodation.planning import branch_for
-from faultarm.accommodation.supervisor import default_decision, run_task
-from faultarm.accommodation.task import Goal, Task
-from faultarm.simulation import SimulationResult
+from faultarm.fdi import default_decision
+from faultarm.simulation import ClosedLoop, SimulationResult
 
-__all__ = ["run_scenario"]
+__all__ = ["run_goals", "run_supervised"]
 
 
-def run_scenario(scenario) -> SimulationResult:
+def run_goals(scenario) -> SimulationResult:
+    """Each goal reached by a point-to-point motion and held for its hold time (the last one
+    until ``t_end``); faults are injected and detected, nothing accommodates them."""
+    r = scenario.robot
+    q0 = scenario.q_start
+    first = scenario.design_for(scenario.goal_q(scenario.goals[0]))
+    cl = ClosedLoop(
+        r,
+        first,
+        np.concatenate([q0, np.zeros(r.n)]),
+        faults=scenario.faults,
+        sensors=scenario.sensors,
+        residuals=scenario.residuals,
+        decision=scenario.decision,
+        record_every=scenario.record_every,
+    )
+    t = 0.0
+    for k, goal in enumerate(scenario.goals):
+        if k > 0:
+            cl.reconfigure(scenario.design_for(scenario.goal_q(goal)))
+        last = k == len(scenario.goals) - 1
+        t = scenario.t_end if last else min(scenario.t_end, t + goal.hold)
+        cl.run(t)
+        if t >= scenario.t_end:
+            break
+    return cl.result()
+
+
+def run_supervised(scenario) -> SimulationResult:
     """Run a scenario file's simulation under the supervisor (``accommodation = true``).
 
-    :func:`faultarm.scenario.run_scenario` calls this for a
-    :class:`~faultarm.scenario.Scenario` with ``accommodation`` set. The scenario becomes a
+    :meth:`Scenario.run <faultarm.scenario.Scenario.run>` calls this for a scenario with
+    ``accommodation`` set. The scenario becomes a
     :class:`Task` run by :func:`run_task` with the scenario's robot, start (``q_start``, at
     rest), step, horizon (``t_end``), sensors, faults, residuals, decision, poles and
     ``record_every``:
