@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import faultarm
+import faultarm.scenario
 from faultarm import accommodation
 from faultarm import kinematics as K
 from faultarm.accommodation import (
@@ -773,3 +774,22 @@ def test_reconfiguration_figure_draws_the_arm_before_and_after(paper_online, pap
     np.testing.assert_allclose(before[0], after[0], atol=1e-15)
     assert np.linalg.norm(after[-1] - g.goal.position) < 1e-3
     assert not np.allclose(g.q_nominal, g.q_target)  # the configuration did change
+
+
+def test_one_goal_type_for_tasks_and_scenario_files(paper5, op):
+    # a goal given as a configuration keeps it; its position and pitch come from the FK
+    g = Goal.from_configuration(paper5, op.q_e, hold=0.5)
+    np.testing.assert_array_equal(g.q, op.q_e)
+    np.testing.assert_allclose(g.position, paper5.position(op.q_e), rtol=0, atol=0)
+    assert g.pitch == pytest.approx(math.radians(10.0), abs=1e-12)
+    # scenario files read into the same Goal (a hold until the end of the run by default)
+    scen = Scenario.from_toml(Path(faultarm.__file__).parent / "models" / "scenario_example.toml")
+    assert all(type(x) is Goal for x in scen.goals)
+    assert faultarm.scenario.Goal is Goal
+    # an unbounded hold needs a horizon
+    with pytest.raises(
+        ScenarioError, match="goal 0: held until the end of the run, which needs t_end"
+    ):
+        run_task(paper5, [Goal(op.position, op.pitch, op.yaw, hold=math.inf)])
+    with pytest.raises(ScenarioError, match="q must be finite"):
+        Goal(op.position, q=[0.0, math.nan])

@@ -553,6 +553,10 @@ def run_task(
         task = Task(tuple(task))
     if t_end is not None and not (math.isfinite(t_end) and t_end > 0):
         raise ScenarioError(f"t_end: must be a positive time (s), got {t_end}")
+    if t_end is None:
+        for i, g in enumerate(task):
+            if math.isinf(g.hold):
+                raise ScenarioError(f"goal {i}: held until the end of the run, which needs t_end")
     if q0 is None:
         if "home" not in robot.configurations:
             raise ScenarioError(f"q0: {robot.name} has no 'home' configuration; give q0")

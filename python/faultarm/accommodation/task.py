@@ -24,9 +24,12 @@ class Goal:
     position : (3,) point of the end effector in the base frame (m).
     pitch, yaw : q2 + q3 + q4 and q5 (rad), the paper's orientation (paper5 structure);
         None leaves the component free.
-    hold : time to hold the goal once reached (s).
+    hold : time to hold the goal once reached (s); ``math.inf``: until the end of the run
+        (the run then needs a horizon).
     motion_time : time budget of the motion (s); None: ``SupervisorOptions.motion_time``.
     name : a label for reports.
+    q : (n,) the configuration (rad) the goal was given as, if it was given in joint space
+        (:meth:`from_configuration`); None for a goal given by its position.
     """
 
     position: np.ndarray
@@ -35,6 +38,7 @@ class Goal:
     hold: float = 1.0
     motion_time: float | None = None
     name: str = ""
+    q: np.ndarray | None = None
 
     def __post_init__(self):
         p = np.asarray(self.position, dtype=float)
@@ -47,8 +51,13 @@ class Goal:
                 if not math.isfinite(float(v)):
                     raise ScenarioError(f"goal {self.name!r}: {k} must be finite (rad)")
                 object.__setattr__(self, k, float(v))
-        if not (math.isfinite(self.hold) and self.hold >= 0):
+        if not (self.hold >= 0 and not math.isnan(self.hold)):
             raise ScenarioError(f"goal {self.name!r}: hold must be a non-negative time (s)")
+        if self.q is not None:
+            q = np.asarray(self.q, dtype=float)
+            if q.ndim != 1 or not np.all(np.isfinite(q)):
+                raise ScenarioError(f"goal {self.name!r}: q must be finite joint angles (rad)")
+            object.__setattr__(self, "q", q.copy())
         if self.motion_time is not None and not (
             math.isfinite(self.motion_time) and self.motion_time > 0
         ):
@@ -58,12 +67,13 @@ class Goal:
     def from_configuration(
         cls, robot: Robot, q, *, hold: float = 1.0, motion_time=None, name: str = ""
     ) -> Goal:
-        """The goal (position, pitch, yaw) of the configuration ``q`` (rad), from the FK."""
+        """The goal (position, pitch, yaw) of the configuration ``q`` (rad), from the FK; the
+        configuration is kept as :attr:`q`."""
         q = np.asarray(q, dtype=float)
         pitch = yaw = None
         if arm_geometry(robot) is not None:
             pitch, yaw = tool_pitch_yaw(robot, q)
-        return cls(robot.position(q), pitch, yaw, hold, motion_time, name)
+        return cls(robot.position(q), pitch, yaw, hold, motion_time, name, q)
 
     def describe(self) -> str:
         """One line: the goal's position, pitch, yaw and hold."""
@@ -82,6 +92,7 @@ class Task:
 
     goals: tuple[Goal, ...]
     name: str = ""
+    q: np.ndarray | None = None
 
     def __post_init__(self):
         g = tuple(self.goals)

@@ -6,7 +6,6 @@ every error a :class:`~faultarm.errors.ScenarioError` naming the file, the line 
 
 from __future__ import annotations
 
-import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -14,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from faultarm.accommodation import Goal
 from faultarm.design import DEFAULT_CONTROLLER_POLES, DEFAULT_OBSERVER_POLES, design
 from faultarm.errors import DesignError, ScenarioError
 from faultarm.faults import Fault
@@ -23,17 +23,6 @@ from faultarm.scenario import keys, tables
 from faultarm.scenario.context import _Ctx
 from faultarm.scenario.run import run_goals, run_supervised
 from faultarm.simulation import Decision, Residuals, Sensors, SimulationResult
-
-
-@dataclass(frozen=True)
-class Goal:
-    """A goal in joint space (rad) or task space (position (m), pitch, yaw (rad)), held ``hold`` s."""
-
-    q: np.ndarray | None = None
-    position: np.ndarray | None = None
-    pitch: float | None = None
-    yaw: float | None = None
-    hold: float = math.inf
 
 
 @dataclass
@@ -88,7 +77,7 @@ class Scenario:
             c.number(data, "record_every", None, default=1, positive=True, integer=True)
         )
         q_start = tables.read_start(c, data, robot)
-        goals = tables.read_goals(c, data, robot, Goal)
+        goals = tables.read_goals(c, data, robot)
         cpoles = tables.read_poles(c, data, "controller", DEFAULT_CONTROLLER_POLES)
         opoles = tables.read_poles(c, data, "observer", DEFAULT_OBSERVER_POLES)
         sensors = tables.read_sensors(c, data, robot)

@@ -8,7 +8,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from faultarm.accommodation import Goal, SupervisorOptions, Task, run_task
+from faultarm.accommodation import SupervisorOptions, Task, run_task
 from faultarm.accommodation.planning import branch_for
 from faultarm.fdi import default_decision
 from faultarm.simulation import ClosedLoop, SimulationResult
@@ -78,17 +78,12 @@ def run_supervised(scenario) -> SimulationResult:
         amplifiers).
     """
     robot = scenario.robot
-    goals = []
-    joint_goals = []
-    for k, g in enumerate(scenario.goals):
-        hold = float(g.hold) if math.isfinite(g.hold) else float(scenario.t_end)
-        name = f"goal {k}"
-        if g.q is not None:
-            q = np.asarray(g.q, dtype=float)
-            joint_goals.append(q)
-            goals.append(Goal.from_configuration(robot, q, hold=hold, name=name))
-        else:
-            goals.append(Goal(g.position, g.pitch, g.yaw, hold=hold, name=name))
+    # an unbounded hold (the scenario's default) lasts until t_end
+    goals = [
+        replace(g, hold=float(g.hold) if math.isfinite(g.hold) else float(scenario.t_end))
+        for g in scenario.goals
+    ]
+    joint_goals = [g.q for g in goals if g.q is not None]
     decision = scenario.decision
     if not decision.thresholds:
         decision = replace(

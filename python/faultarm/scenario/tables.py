@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from faultarm.accommodation import Goal
 from faultarm.errors import ScenarioError
 from faultarm.faults import FAULT_MODELS, Fault
 from faultarm.robot import Robot
@@ -61,8 +62,9 @@ def read_start(c: _Ctx, data: dict, robot: Robot) -> np.ndarray:
     return q_start
 
 
-def read_goals(c: _Ctx, data: dict, robot: Robot, goal_type) -> list:
-    """``[[goals]]``: configurations or positions (with pitch and yaw), each with a hold."""
+def read_goals(c: _Ctx, data: dict, robot: Robot) -> list[Goal]:
+    """``[[goals]]``: configurations or positions (with pitch and yaw), each with a hold
+    (default: until the end of the run); named ``goal k`` (0-based)."""
     goals_raw = data.get(
         "goals",
         [{"configuration": "operating_point"}] if "operating_point" in robot.configurations else [],
@@ -75,7 +77,7 @@ def read_goals(c: _Ctx, data: dict, robot: Robot, goal_type) -> list:
         q = _configuration(c, robot, g, "goals", k)
         hold = c.number(g, "hold_s", "goals", default=math.inf, positive=True, index=k)
         if q is not None:
-            goals.append(goal_type(q=q, hold=hold))
+            goals.append(Goal.from_configuration(robot, q, hold=hold, name=f"goal {k}"))
         elif "position_m" in g:
             pos = c.vector(g, "position_m", 3, "goals", k)
             pitch = (
@@ -84,7 +86,7 @@ def read_goals(c: _Ctx, data: dict, robot: Robot, goal_type) -> list:
                 else None
             )
             yaw = math.radians(c.number(g, "yaw_deg", "goals", index=k)) if "yaw_deg" in g else None
-            goals.append(goal_type(position=pos, pitch=pitch, yaw=yaw, hold=hold))
+            goals.append(Goal(pos, pitch, yaw, hold=hold, name=f"goal {k}"))
         else:
             raise c.error("goals", "give `configuration`, `q_deg` or `position_m`", "goals", k)
     return goals
