@@ -6,13 +6,25 @@ no traceback), 1 on an unexpected failure.
 
 from __future__ import annotations
 
+import json
+import math
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import click
+import numpy as np
+from rich.console import Console
+from rich.table import Table
 
+from faultarm import campaign as camp
+from faultarm import kinematics
+from faultarm import paper as paper_mod
 from faultarm.errors import DesignError, IKError, RobotFileError, ScenarioError
+from faultarm.fmeca import load_fmeca
+from faultarm.robot import Robot
+from faultarm.scenario import Scenario, run_scenario
 
 #: Errors that are the user's input, reported in one line with exit code 2.
 USER_ERRORS = (RobotFileError, ScenarioError, IKError, DesignError, OSError, ValueError)
@@ -48,11 +60,6 @@ def main() -> None:
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the sensor noise.")
 def paper(out: Path, seed: int) -> None:
     """Run the whole paper on the embedded robot paper5 and write the report."""
-    from rich.console import Console
-    from rich.table import Table
-
-    from faultarm import paper as paper_mod
-
     console = Console()
     t0 = time.perf_counter()
     with console.status("simulating the paper's scenarios on paper5 ..."):
@@ -87,12 +94,6 @@ def _prepare_out(out: Path | None) -> None:
 )
 def simulate(scenario_file: Path, out: Path | None) -> None:
     """Run the scenario in SCENARIO_FILE (see faultarm/models/scenario_example.toml)."""
-    import json
-
-    from rich.console import Console
-
-    from faultarm.scenario import Scenario, run_scenario
-
     console = Console()
     scen = Scenario.from_toml(scenario_file)  # validates everything before anything is written
     with console.status(f"simulating {scenario_file} ..."):
@@ -143,13 +144,6 @@ def simulate(scenario_file: Path, out: Path | None) -> None:
 )
 def campaign(spec_file: Path, workers: int | None, dask_address: str | None, out: Path) -> None:
     """Run the Monte Carlo FDI campaign in SPEC_FILE (see faultarm/models/campaign_example.toml)."""
-    from dataclasses import replace
-
-    from rich.console import Console
-    from rich.table import Table
-
-    from faultarm import campaign as camp
-
     if workers is not None and dask_address is not None:
         raise ValueError("campaign: give either --workers or --dask, not both")
     if not spec_file.exists():
@@ -211,11 +205,6 @@ def campaign(spec_file: Path, workers: int | None, dask_address: str | None, out
 )
 def ik(x, y, z, pitch_deg, yaw_deg, robot_name, locks, branch) -> None:
     """Inverse kinematics of the end-effector point X Y Z (m) with optional pitch and yaw."""
-    import math
-
-    from faultarm import kinematics
-    from faultarm.robot import Robot
-
     robot = Robot.load(robot_name)
     locked = {}
     for item in locks:
@@ -260,7 +249,6 @@ def ik(x, y, z, pitch_deg, yaw_deg, robot_name, locks, branch) -> None:
 )
 def fmeca(fmt: str, chart_path: Path | None, out_file: Path | None) -> None:
     """The FMECA chart of the arm, sorted by criticality, with its diagnostic coverage."""
-    from faultarm.fmeca import load_fmeca
 
     chart = load_fmeca(chart_path)
     text = {"markdown": chart.to_markdown, "html": chart.to_html, "csv": chart.to_csv}[fmt]()
@@ -287,12 +275,6 @@ def robot() -> None:
 )
 def robot_show(name_or_path: str, out_file: Path | None) -> None:
     """Parameters, limits and named configurations of a robot (embedded name or TOML path)."""
-    import numpy as np
-    from rich.console import Console
-    from rich.table import Table
-
-    from faultarm.robot import Robot
-
     r = Robot.load(name_or_path)
     spec = r.to_dict()
     t = Table(title=f"{r.name}: {r.n} joints ({r.source})")
@@ -324,9 +306,9 @@ def robot_show(name_or_path: str, out_file: Path | None) -> None:
     if spec.get("description"):
         console.print(spec["description"])
     if out_file is not None:
-        from faultarm import plotting
-
         q = r.configurations.get("operating_point", np.zeros(r.n))
+        from faultarm import plotting  # here: matplotlib's import time, for one option
+
         plotting.plot_arm(r, q, title=f"{r.name}").savefig(out_file, dpi=110)
         console.print(f"wrote {out_file}")
 
