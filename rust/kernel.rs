@@ -6,6 +6,15 @@
 //! compiled for those instructions runs instead. It performs the same IEEE operations (Rust
 //! does not fuse a multiply and an add on its own), so its results are the same bit for bit.
 
+use nalgebra::{SMatrix, SVector};
+
+/// Maximum number of joints of a serial chain handled by the core.
+pub const MAX_JOINTS: usize = 7;
+
+/// Fixed-capacity square matrix and vector of the hot path (unused rows padded).
+pub type MatN<T = f64> = SMatrix<T, MAX_JOINTS, MAX_JOINTS>;
+pub type VecN<T = f64> = SVector<T, MAX_JOINTS>;
+
 /// Run `$body` with `$N` a `const usize` equal to `$n` (1..=MAX_JOINTS, validated by `Model`).
 macro_rules! with_n {
     ($n:expr, $N:ident => $body:expr) => {
@@ -40,7 +49,7 @@ macro_rules! with_n {
             }
             n => unreachable!(
                 "a model has 1 to {} joints, not {n}",
-                $crate::model::MAX_JOINTS
+                $crate::kernel::MAX_JOINTS
             ),
         }
     };
@@ -53,7 +62,7 @@ macro_rules! multiversion {
     ($(#[$m:meta])* $vis:vis fn $name:ident<const $N:ident>($($p:ident: $t:ty),* $(,)?) -> $ret:ty => $kernel:ident $body:block) => {
         #[inline(always)]
         #[allow(clippy::too_many_arguments, clippy::unused_unit)]
-        fn $kernel<const $N: usize>($($p: $t),*) -> $ret $body
+        pub(crate) fn $kernel<const $N: usize>($($p: $t),*) -> $ret $body
 
         $(#[$m])*
         #[inline(always)]

@@ -8,6 +8,8 @@
 pub mod kernel;
 
 pub mod campaign;
+#[cfg(any(test, feature = "codegen"))]
+pub mod codegen;
 pub mod customized;
 pub mod decision;
 pub mod dynamics;
@@ -16,6 +18,7 @@ pub mod integrate;
 pub mod kinematics;
 pub mod lanes;
 pub mod lockstep;
+pub mod mdh;
 pub mod model;
 pub mod momentum;
 pub mod observer;

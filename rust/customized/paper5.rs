@@ -1,16 +1,16 @@
 //! The customized model of `paper5`'s structure: generated, do not edit.
 //!
-//! Written by `customized::tests::generated_model_is_current` from the general kernels
-//! (`FAULTARM_BLESS=1 cargo test --release generated_model_is_current` rewrites it). Each
-//! kernel performs the general kernel's operations that do not involve a zero parameter, in
-//! their order; 26 operations once per model give the 55 parameter expressions they
-//! read.
+//! Written by `crate::codegen` from the general kernels (`cargo run --release --features
+//! codegen --bin generate-customized` rewrites it). Each kernel performs the general kernel's
+//! operations that do not involve a zero parameter, in their order; 26 operations once
+//! per model give the 55 parameter expressions they read. `p` is the flat parameter list of
+//! `customized::layout`.
 
 #![allow(clippy::all, unused_parens)]
 
-use crate::dynamics::{KernelModel, MatN, VecN};
-use crate::kinematics::Twist;
+use crate::kernel::{MatN, VecN};
 use crate::lanes::Real;
+use crate::mdh::Twist;
 
 /// Joints of the structure.
 pub const N: usize = 5;
@@ -18,159 +18,67 @@ pub const N: usize = 5;
 /// Parameter expressions the kernels read.
 pub const K: usize = 55;
 
-/// Whether `km` has this structure: its joint count, its twists, and zeros where the
-/// customized model assumes them.
-pub fn matches(km: &KernelModel<f64>) -> bool {
-    km.n() == 5
-        && km.joints[0].twist == Twist::Zero
-        && km.joints[1].twist == Twist::Quarter
-        && km.joints[2].twist == Twist::Zero
-        && km.joints[3].twist == Twist::Zero
-        && km.joints[4].twist == Twist::Quarter
-        && km.joints[0].origin[0] == 0.0
-        && km.joints[0].origin[1] == 0.0
-        && km.joints[0].com[0] == 0.0
-        && km.joints[0].com[1] == 0.0
-        && km.joints[0].inertia[(1, 0)] == 0.0
-        && km.joints[0].inertia[(2, 0)] == 0.0
-        && km.joints[0].inertia[(0, 1)] == 0.0
-        && km.joints[0].inertia[(2, 1)] == 0.0
-        && km.joints[0].inertia[(0, 2)] == 0.0
-        && km.joints[0].inertia[(1, 2)] == 0.0
-        && km.joints[0].first_moment[0] == 0.0
-        && km.joints[0].first_moment[1] == 0.0
-        && km.joints[0].inertia_origin[(1, 0)] == 0.0
-        && km.joints[0].inertia_origin[(2, 0)] == 0.0
-        && km.joints[0].inertia_origin[(0, 1)] == 0.0
-        && km.joints[0].inertia_origin[(2, 1)] == 0.0
-        && km.joints[0].inertia_origin[(0, 2)] == 0.0
-        && km.joints[0].inertia_origin[(1, 2)] == 0.0
-        && km.joints[1].origin[0] == 0.0
-        && km.joints[1].origin[1] == 0.0
-        && km.joints[1].origin[2] == 0.0
-        && km.joints[1].com[1] == 0.0
-        && km.joints[1].com[2] == 0.0
-        && km.joints[1].inertia[(1, 0)] == 0.0
-        && km.joints[1].inertia[(2, 0)] == 0.0
-        && km.joints[1].inertia[(0, 1)] == 0.0
-        && km.joints[1].inertia[(2, 1)] == 0.0
-        && km.joints[1].inertia[(0, 2)] == 0.0
-        && km.joints[1].inertia[(1, 2)] == 0.0
-        && km.joints[1].first_moment[1] == 0.0
-        && km.joints[1].first_moment[2] == 0.0
-        && km.joints[1].inertia_origin[(1, 0)] == 0.0
-        && km.joints[1].inertia_origin[(2, 0)] == 0.0
-        && km.joints[1].inertia_origin[(0, 1)] == 0.0
-        && km.joints[1].inertia_origin[(2, 1)] == 0.0
-        && km.joints[1].inertia_origin[(0, 2)] == 0.0
-        && km.joints[1].inertia_origin[(1, 2)] == 0.0
-        && km.joints[2].origin[1] == 0.0
-        && km.joints[2].origin[2] == 0.0
-        && km.joints[2].com[1] == 0.0
-        && km.joints[2].com[2] == 0.0
-        && km.joints[2].inertia[(1, 0)] == 0.0
-        && km.joints[2].inertia[(2, 0)] == 0.0
-        && km.joints[2].inertia[(0, 1)] == 0.0
-        && km.joints[2].inertia[(2, 1)] == 0.0
-        && km.joints[2].inertia[(0, 2)] == 0.0
-        && km.joints[2].inertia[(1, 2)] == 0.0
-        && km.joints[2].first_moment[1] == 0.0
-        && km.joints[2].first_moment[2] == 0.0
-        && km.joints[2].inertia_origin[(1, 0)] == 0.0
-        && km.joints[2].inertia_origin[(2, 0)] == 0.0
-        && km.joints[2].inertia_origin[(0, 1)] == 0.0
-        && km.joints[2].inertia_origin[(2, 1)] == 0.0
-        && km.joints[2].inertia_origin[(0, 2)] == 0.0
-        && km.joints[2].inertia_origin[(1, 2)] == 0.0
-        && km.joints[3].origin[1] == 0.0
-        && km.joints[3].origin[2] == 0.0
-        && km.joints[3].com[0] == 0.0
-        && km.joints[3].com[2] == 0.0
-        && km.joints[3].inertia[(1, 0)] == 0.0
-        && km.joints[3].inertia[(2, 0)] == 0.0
-        && km.joints[3].inertia[(0, 1)] == 0.0
-        && km.joints[3].inertia[(2, 1)] == 0.0
-        && km.joints[3].inertia[(0, 2)] == 0.0
-        && km.joints[3].inertia[(1, 2)] == 0.0
-        && km.joints[3].first_moment[0] == 0.0
-        && km.joints[3].first_moment[2] == 0.0
-        && km.joints[3].inertia_origin[(1, 0)] == 0.0
-        && km.joints[3].inertia_origin[(2, 0)] == 0.0
-        && km.joints[3].inertia_origin[(0, 1)] == 0.0
-        && km.joints[3].inertia_origin[(2, 1)] == 0.0
-        && km.joints[3].inertia_origin[(0, 2)] == 0.0
-        && km.joints[3].inertia_origin[(1, 2)] == 0.0
-        && km.joints[4].origin[0] == 0.0
-        && km.joints[4].origin[2] == 0.0
-        && km.joints[4].com[0] == 0.0
-        && km.joints[4].com[1] == 0.0
-        && km.joints[4].inertia[(1, 0)] == 0.0
-        && km.joints[4].inertia[(2, 0)] == 0.0
-        && km.joints[4].inertia[(0, 1)] == 0.0
-        && km.joints[4].inertia[(2, 1)] == 0.0
-        && km.joints[4].inertia[(0, 2)] == 0.0
-        && km.joints[4].inertia[(1, 2)] == 0.0
-        && km.joints[4].first_moment[0] == 0.0
-        && km.joints[4].first_moment[1] == 0.0
-        && km.joints[4].inertia_origin[(1, 0)] == 0.0
-        && km.joints[4].inertia_origin[(2, 0)] == 0.0
-        && km.joints[4].inertia_origin[(0, 1)] == 0.0
-        && km.joints[4].inertia_origin[(2, 1)] == 0.0
-        && km.joints[4].inertia_origin[(0, 2)] == 0.0
-        && km.joints[4].inertia_origin[(1, 2)] == 0.0
-        && km.gravity[0] == 0.0
-        && km.gravity[1] == 0.0
+/// The twists of the structure.
+pub const TWISTS: [Twist; N] = [Twist::Zero, Twist::Quarter, Twist::Zero, Twist::Zero, Twist::Quarter];
+
+/// The parameters the customized model assumes to be zero (indices in `p`).
+pub const ZEROS: [usize; 93] = [0, 1, 4, 5, 10, 13, 8, 14, 9, 12, 16, 17, 22, 25, 20, 26, 21, 24, 31, 32, 33, 36, 37, 41, 44, 39, 45, 40, 43, 48, 49, 53, 56, 51, 57, 52, 55, 63, 64, 67, 68, 72, 75, 70, 76, 71, 74, 79, 80, 84, 87, 82, 88, 83, 86, 94, 95, 97, 99, 103, 106, 101, 107, 102, 105, 109, 111, 115, 118, 113, 119, 114, 117, 124, 126, 128, 129, 134, 137, 132, 138, 133, 136, 140, 141, 146, 149, 144, 150, 145, 148, 155, 156];
+
+/// Whether a robot of twists `twists` and parameters `p` has this structure: its joint count,
+/// its twists, and zeros where the customized model assumes them.
+pub fn matches(twists: &[Twist], p: &[f64]) -> bool {
+    twists == TWISTS && p.len() == 158 && ZEROS.iter().all(|&i| p[i] == 0.0)
 }
 
-/// The parameter expressions of `km` (a model for which `matches` holds).
-pub fn hoist<T: Real>(km: &KernelModel<T>) -> [T; K] {
-    let x5 = km.joints[0].inertia[(2, 2)];
-    let x9 = km.joints[0].inertia_origin[(2, 2)];
-    let x10 = km.joints[0].armature;
-    let x11 = km.joints[1].mass;
-    let x12 = km.joints[1].com[0];
-    let x13 = km.joints[1].inertia[(0, 0)];
-    let x14 = km.joints[1].inertia[(1, 1)];
-    let x15 = km.joints[1].inertia[(2, 2)];
-    let x16 = km.joints[1].first_moment[0];
-    let x17 = km.joints[1].inertia_origin[(0, 0)];
-    let x18 = km.joints[1].inertia_origin[(1, 1)];
-    let x19 = km.joints[1].inertia_origin[(2, 2)];
-    let x20 = km.joints[1].armature;
-    let x21 = km.joints[2].origin[0];
-    let x22 = km.joints[2].mass;
-    let x23 = km.joints[2].com[0];
-    let x24 = km.joints[2].inertia[(0, 0)];
-    let x25 = km.joints[2].inertia[(1, 1)];
-    let x26 = km.joints[2].inertia[(2, 2)];
-    let x27 = km.joints[2].first_moment[0];
-    let x28 = km.joints[2].inertia_origin[(0, 0)];
-    let x29 = km.joints[2].inertia_origin[(1, 1)];
-    let x30 = km.joints[2].inertia_origin[(2, 2)];
-    let x31 = km.joints[2].armature;
-    let x32 = km.joints[3].origin[0];
-    let x33 = km.joints[3].mass;
-    let x34 = km.joints[3].com[1];
-    let x35 = km.joints[3].inertia[(0, 0)];
-    let x36 = km.joints[3].inertia[(1, 1)];
-    let x37 = km.joints[3].inertia[(2, 2)];
-    let x38 = km.joints[3].first_moment[1];
-    let x39 = km.joints[3].inertia_origin[(0, 0)];
-    let x40 = km.joints[3].inertia_origin[(1, 1)];
-    let x41 = km.joints[3].inertia_origin[(2, 2)];
-    let x42 = km.joints[3].armature;
-    let x43 = km.joints[4].origin[1];
-    let x44 = km.joints[4].mass;
-    let x45 = km.joints[4].com[2];
-    let x46 = km.joints[4].inertia[(0, 0)];
-    let x47 = km.joints[4].inertia[(1, 1)];
-    let x48 = km.joints[4].inertia[(2, 2)];
-    let x49 = km.joints[4].first_moment[2];
-    let x50 = km.joints[4].inertia_origin[(0, 0)];
-    let x51 = km.joints[4].inertia_origin[(1, 1)];
-    let x52 = km.joints[4].inertia_origin[(2, 2)];
-    let x53 = km.joints[4].armature;
-    let x54 = km.gravity[2];
+/// The parameter expressions of `p` (parameters for which `matches` holds).
+pub fn hoist<T: Real>(p: &[T]) -> [T; K] {
+    let x5 = p[15]; // joints[0].inertia[(2, 2)]
+    let x9 = p[27]; // joints[0].inertia_origin[(2, 2)]
+    let x10 = p[28]; // joints[0].armature
+    let x11 = p[34]; // joints[1].mass
+    let x12 = p[35]; // joints[1].com[0]
+    let x13 = p[38]; // joints[1].inertia[(0, 0)]
+    let x14 = p[42]; // joints[1].inertia[(1, 1)]
+    let x15 = p[46]; // joints[1].inertia[(2, 2)]
+    let x16 = p[47]; // joints[1].first_moment[0]
+    let x17 = p[50]; // joints[1].inertia_origin[(0, 0)]
+    let x18 = p[54]; // joints[1].inertia_origin[(1, 1)]
+    let x19 = p[58]; // joints[1].inertia_origin[(2, 2)]
+    let x20 = p[59]; // joints[1].armature
+    let x21 = p[62]; // joints[2].origin[0]
+    let x22 = p[65]; // joints[2].mass
+    let x23 = p[66]; // joints[2].com[0]
+    let x24 = p[69]; // joints[2].inertia[(0, 0)]
+    let x25 = p[73]; // joints[2].inertia[(1, 1)]
+    let x26 = p[77]; // joints[2].inertia[(2, 2)]
+    let x27 = p[78]; // joints[2].first_moment[0]
+    let x28 = p[81]; // joints[2].inertia_origin[(0, 0)]
+    let x29 = p[85]; // joints[2].inertia_origin[(1, 1)]
+    let x30 = p[89]; // joints[2].inertia_origin[(2, 2)]
+    let x31 = p[90]; // joints[2].armature
+    let x32 = p[93]; // joints[3].origin[0]
+    let x33 = p[96]; // joints[3].mass
+    let x34 = p[98]; // joints[3].com[1]
+    let x35 = p[100]; // joints[3].inertia[(0, 0)]
+    let x36 = p[104]; // joints[3].inertia[(1, 1)]
+    let x37 = p[108]; // joints[3].inertia[(2, 2)]
+    let x38 = p[110]; // joints[3].first_moment[1]
+    let x39 = p[112]; // joints[3].inertia_origin[(0, 0)]
+    let x40 = p[116]; // joints[3].inertia_origin[(1, 1)]
+    let x41 = p[120]; // joints[3].inertia_origin[(2, 2)]
+    let x42 = p[121]; // joints[3].armature
+    let x43 = p[125]; // joints[4].origin[1]
+    let x44 = p[127]; // joints[4].mass
+    let x45 = p[130]; // joints[4].com[2]
+    let x46 = p[131]; // joints[4].inertia[(0, 0)]
+    let x47 = p[135]; // joints[4].inertia[(1, 1)]
+    let x48 = p[139]; // joints[4].inertia[(2, 2)]
+    let x49 = p[142]; // joints[4].first_moment[2]
+    let x50 = p[143]; // joints[4].inertia_origin[(0, 0)]
+    let x51 = p[147]; // joints[4].inertia_origin[(1, 1)]
+    let x52 = p[151]; // joints[4].inertia_origin[(2, 2)]
+    let x53 = p[152]; // joints[4].armature
+    let x54 = p[157]; // gravity[2]
     let x70 = -x54;
     let x440 = -x49;
     let x441 = x43 * x43;

@@ -1,40 +1,10 @@
-//! The customized symbolic model (Khalil and Kleinfinger's "customized" Newton-Euler): the
-//! forward dynamics' bias torques and mass matrix written out for one structure of robot,
-//! without the operations on its zero parameters.
-//!
-//! The general kernels (`rnea_at_rotations`, `crba_at_rotations`, `momentum_terms_at_rotations`)
-//! multiply by every entry of every link's centre of mass, inertia and joint origin. In a robot
-//! file most of them are exact zeros (`paper5`: 93 of the 148 constants the kernels read), and
-//! so are the products they enter. The generator (`trace`, test-only) runs the general kernels
-//! once on symbols, keeps the operations that do not involve a zero, sets apart those that
-//! involve parameters only (computed once per model, `hoist`), and writes the rest out as
-//! straight-line Rust (`paper5.rs`, checked in and checked current by a test). For `paper5` the
-//! bias torques and mass matrix take 474 operations per call, and the momentum terms 262.
-//!
-//! The customized model reads the parameters' values at run time: any model with the
-//! structure (joint count, twists, and zeros where the generator saw them) runs it, whatever
-//! its masses, lengths and inertias. It performs the general kernels' remaining operations in
-//! their order, so its results are theirs bit for bit (up to the sign of a zero); a test
-//! checks it on random states and models. Other robots run the general kernels. So do states
-//! that are not finite, or whose velocities are beyond `VELOCITY_MAX`: dropping 0 · x is exact
-//! only for a finite x, and there a NaN must spread as it does in the general kernels.
+//! Where the dynamics runs the customized model (`crate::customized`) instead of the general
+//! kernels: for a model whose constants hold its parameter expressions (`KernelModel`'s
+//! `customized`), at the joint count of its structure, for finite states.
 
-#[cfg(test)]
-mod trace;
-
-#[rustfmt::skip]
-mod paper5;
-
-use crate::dynamics::{Data, KernelModel};
+use super::Data;
+use crate::customized as generated;
 use crate::lanes::Real;
-
-/// Parameter expressions the customized model reads.
-pub const K: usize = paper5::K;
-
-/// The parameter expressions of the customized model for `km`, if `km` has its structure.
-pub fn hoisted(km: &KernelModel<f64>) -> Option<[f64; K]> {
-    paper5::matches(km).then(|| paper5::hoist(km))
-}
 
 /// Beyond this magnitude of a velocity (rad/s) the general kernels run: dropping a product
 /// with a zero parameter is exact only when the other factor is finite, and below it every
@@ -55,12 +25,12 @@ fn within<T: Real>(x: &[T], max: f64) -> bool {
 fn inputs<'a, T: Real, const N: usize>(
     data: &Data<T>,
     qd: &'a [T; N],
-) -> Option<([(T, T); paper5::N], &'a [T; paper5::N])> {
-    if N != paper5::N || !within(qd, VELOCITY_MAX) {
+) -> Option<([(T, T); generated::N], &'a [T; generated::N])> {
+    if N != generated::N || !within(qd, VELOCITY_MAX) {
         return None;
     }
-    let sc: [(T, T); paper5::N] = data.sin_cos();
-    let qd: &[T; paper5::N] = qd.as_slice().try_into().expect("N is the structure's");
+    let sc: [(T, T); generated::N] = data.sin_cos();
+    let qd: &[T; generated::N] = qd.as_slice().try_into().expect("N is the structure's");
     within(&sc.map(|(s, c)| s + c), 3.0).then_some((sc, qd))
 }
 
@@ -70,14 +40,14 @@ fn inputs<'a, T: Real, const N: usize>(
 /// rotation is not finite or a velocity is beyond `VELOCITY_MAX`: the general kernels then run.
 #[inline(always)]
 pub(crate) fn bias_and_mass<T: Real, const N: usize>(
-    k: &[T; K],
+    k: &[T; generated::K],
     data: &mut Data<T>,
     qd: &[T; N],
 ) -> bool {
     let Some((sc, qd)) = inputs(data, qd) else {
         return false;
     };
-    paper5::bias_and_mass(k, &sc, qd, &mut data.h, &mut data.tau);
+    generated::bias_and_mass(k, &sc, qd, &mut data.h, &mut data.tau);
     true
 }
 
@@ -86,7 +56,7 @@ pub(crate) fn bias_and_mass<T: Real, const N: usize>(
 /// nothing written) as for `bias_and_mass`.
 #[inline(always)]
 pub(crate) fn momentum_terms<T: Real, const N: usize>(
-    k: &[T; K],
+    k: &[T; generated::K],
     data: &Data<T>,
     qd: &[T; N],
     p: &mut [T; N],
@@ -96,20 +66,20 @@ pub(crate) fn momentum_terms<T: Real, const N: usize>(
     let Some((sc, qd)) = inputs(data, qd) else {
         return false;
     };
-    fn fixed<T, const N: usize>(v: &mut [T; N]) -> &mut [T; paper5::N] {
+    fn fixed<T, const N: usize>(v: &mut [T; N]) -> &mut [T; generated::N] {
         v.as_mut_slice().try_into().expect("N is the structure's")
     }
-    paper5::momentum_terms(k, &sc, qd, fixed(p), fixed(ctqd), fixed(g));
+    generated::momentum_terms(k, &sc, qd, fixed(p), fixed(ctqd), fixed(g));
     true
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dynamics::{
-        crba_at_rotations, momentum_terms_at_rotations, rnea_at_rotations, MatN, VecN,
-    };
+    use crate::dynamics::{crba_at_rotations, momentum_terms_at_rotations, rnea_at_rotations};
+    use crate::kernel::{MatN, VecN};
     use crate::lanes::sin_cos;
+    use crate::model::KernelModel;
     use crate::model::{Model, PAPER5_TOML};
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
@@ -117,22 +87,6 @@ mod tests {
 
     fn paper5() -> Model {
         Model::from_toml_str(PAPER5_TOML, "paper5").unwrap()
-    }
-
-    /// `paper5.rs` is what the generator writes for `paper5` today (set FAULTARM_BLESS=1 to
-    /// rewrite it after a change to the general kernels or to the robot's structure).
-    #[test]
-    fn generated_model_is_current() {
-        let (source, counts) = trace::generate::<5>(paper5().kernel(), "paper5");
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/rust/customized/paper5.rs");
-        if std::env::var_os("FAULTARM_BLESS").is_some() {
-            std::fs::write(path, &source).unwrap();
-        }
-        eprintln!("customized paper5: {counts:?}");
-        assert!(
-            source == include_str!("customized/paper5.rs"),
-            "rust/customized/paper5.rs is stale: rerun with FAULTARM_BLESS=1"
-        );
     }
 
     /// What the kernels compute, in one list: H (row by row), the bias torques, then the
@@ -159,13 +113,15 @@ mod tests {
     }
 
     fn customized(km: &KernelModel<f64>, angles: &[f64; 5], qd: &[f64; 5]) -> Vec<f64> {
-        let k = hoisted(km).expect("the model has the structure");
+        let k = km
+            .customized_parameters()
+            .expect("the model has the structure");
         let sc = angles.map(sin_cos);
         let (mut h, mut tau) = (MatN::from_element(f64::NAN), VecN::from_element(f64::NAN));
-        paper5::bias_and_mass(&k, &sc, qd, &mut h, &mut tau);
+        generated::bias_and_mass(&k, &sc, qd, &mut h, &mut tau);
         let mut terms = [[f64::NAN; 5]; 3];
         let [p, ctqd, g] = &mut terms;
-        paper5::momentum_terms(&k, &sc, qd, p, ctqd, g);
+        generated::momentum_terms(&k, &sc, qd, p, ctqd, g);
         outputs(&h, &tau, terms)
     }
 
@@ -267,16 +223,16 @@ mod tests {
         assert!(base.customized.is_some(), "paper5 has its own structure");
         let mut com = base.clone();
         com.joints[1].com[1] = 0.01;
-        assert!(hoisted(&com).is_none());
+        assert!(com.customized_parameters().is_none());
         let mut twist = base.clone();
-        twist.joints[2].twist = crate::kinematics::Twist::General;
-        assert!(hoisted(&twist).is_none());
+        twist.joints[2].twist = crate::mdh::Twist::General;
+        assert!(twist.customized_parameters().is_none());
         let mut short = base.clone();
         short.joints.pop();
-        assert!(hoisted(&short).is_none());
+        assert!(short.customized_parameters().is_none());
         let mut gravity = base.clone();
         gravity.gravity[0] = 1.0;
-        assert!(hoisted(&gravity).is_none());
+        assert!(gravity.customized_parameters().is_none());
         // a zero parameter the generator saw as nonzero is still computed right
         let mut mass = base.clone();
         mass.joints[4].inertia[(2, 2)] = 0.0;

@@ -1,15 +1,26 @@
-//! The generator of the customized model: the general kernels run once on symbols, recording
-//! each IEEE operation they perform on a tape. Operations on known constants are folded (with
-//! the same IEEE operation), products with 0 and ±1 and sums with 0 are dropped, repeated
-//! operations are recorded once, and what depends on the model's parameters only is set
-//! apart, to be computed once per model. What remains is written out as Rust source.
+//! The generator of the customized model (`crate::customized`): the general kernels run once
+//! on symbols, recording each IEEE operation they perform on a tape. Operations on known
+//! constants are folded (with the same IEEE operation), products with 0 and ±1 and sums with 0
+//! are dropped, repeated operations are recorded once, and what depends on the model's
+//! parameters only is set apart, to be computed once per model. What remains is written out as
+//! Rust source.
+//!
+//! Compiled for the tests (`generated_model_is_current` checks that the checked-in
+//! `rust/customized/paper5.rs` is what it writes today) and with the `codegen` feature, for the
+//! binary that rewrites it:
+//!
+//! ```text
+//! cargo run --release --features codegen --bin generate-customized
+//! ```
+//!
+//! (`FAULTARM_BLESS=1 cargo test --release generated_model_is_current` does the same.) It
+//! reads the general kernels, so it sits above `dynamics`; the library itself never calls it.
 
-use crate::dynamics::{
-    crba_at_rotations, momentum_terms_at_rotations, rnea_at_rotations, Data, KernelJoint,
-    KernelModel,
-};
-use crate::kinematics::Twist;
+use crate::customized::layout as at;
+use crate::dynamics::{crba_at_rotations, momentum_terms_at_rotations, rnea_at_rotations, Data};
 use crate::lanes::Real;
+use crate::mdh::Twist;
+use crate::model::{KernelJoint, KernelModel, Model, PAPER5_TOML};
 use nalgebra::{Matrix3, Vector3};
 use num_traits::{One, Zero};
 use std::cell::RefCell;
@@ -52,8 +63,8 @@ enum Op {
 enum Node {
     /// A run-time input of the kernel (Rust expression).
     Input(String),
-    /// A model parameter (Rust expression on `km`).
-    Param(String),
+    /// A model parameter: its index in the flat list (`customized::layout`) and its name.
+    Param(usize, String),
     Bin(Op, Arg, Arg),
     Neg(Arg),
 }
@@ -66,8 +77,8 @@ struct Tape {
 
 thread_local! {
     static TAPE: RefCell<Tape> = RefCell::new(Tape::default());
-    /// The parameters taken as exact zeros.
-    static ZEROS: RefCell<Vec<String>> = const { RefCell::new(Vec::new()) };
+    /// The parameters taken as exact zeros (their indices in the flat list).
+    static ZEROS: RefCell<Vec<usize>> = const { RefCell::new(Vec::new()) };
 }
 
 fn push(node: Node) -> Sym {
@@ -194,55 +205,61 @@ impl Real for Sym {
 
 /// A parameter of `km` as a symbol: the constant 0 where the model has an exact zero (the
 /// customized model assumes it, and checks it before it is used), a tape node otherwise.
-fn param(value: f64, path: String) -> Sym {
+fn param(value: f64, index: usize, name: String) -> Sym {
     if value == 0.0 {
-        ZEROS.with(|z| z.borrow_mut().push(path));
+        ZEROS.with(|z| z.borrow_mut().push(index));
         Sym::C(0.0)
     } else {
-        push(Node::Param(path))
+        push(Node::Param(index, name))
     }
 }
 
 fn params_of(km: &KernelModel<f64>) -> KernelModel<Sym> {
-    let v3 =
-        |v: &Vector3<f64>, path: &str| Vector3::from_fn(|r, _| param(v[r], format!("{path}[{r}]")));
-    let m3 = |m: &Matrix3<f64>, path: &str| {
-        Matrix3::from_fn(|r, c| param(m[(r, c)], format!("{path}[({r}, {c})]")))
+    let v3 = |v: &Vector3<f64>, base: usize, name: &str| {
+        Vector3::from_fn(|r, _| param(v[r], base + r, format!("{name}[{r}]")))
+    };
+    let m3 = |m: &Matrix3<f64>, base: usize, name: &str| {
+        Matrix3::from_fn(|r, c| param(m[(r, c)], base + 3 * r + c, format!("{name}[({r}, {c})]")))
     };
     let joints = km
         .joints
         .iter()
         .enumerate()
         .map(|(i, j)| {
-            let p = |f: &str| format!("km.joints[{i}].{f}");
+            let b = at::PER_JOINT * i;
+            let p = |f: &str| format!("joints[{i}].{f}");
             // what the traced kernels do not read is NaN, so that a use would show in the results
             let general = j.twist == Twist::General;
-            let alpha = |v: f64, f: &str| {
+            let alpha = |v: f64, at: usize, f: &str| {
                 if general {
-                    param(v, p(f))
+                    param(v, b + at, p(f))
                 } else {
                     Sym::C(f64::NAN)
                 }
             };
             KernelJoint {
                 theta: Sym::C(f64::NAN),
-                sin_alpha: alpha(j.sin_alpha, "sin_alpha"),
-                cos_alpha: alpha(j.cos_alpha, "cos_alpha"),
+                sin_alpha: alpha(j.sin_alpha, at::SIN_ALPHA, "sin_alpha"),
+                cos_alpha: alpha(j.cos_alpha, at::COS_ALPHA, "cos_alpha"),
                 twist: j.twist,
-                origin: v3(&j.origin, &p("origin")),
-                mass: param(j.mass, p("mass")),
-                com: v3(&j.com, &p("com")),
-                inertia: m3(&j.inertia, &p("inertia")),
-                first_moment: v3(&j.first_moment, &p("first_moment")),
-                inertia_origin: m3(&j.inertia_origin, &p("inertia_origin")),
-                armature: param(j.armature, p("armature")),
+                origin: v3(&j.origin, b + at::ORIGIN, &p("origin")),
+                mass: param(j.mass, b + at::MASS, p("mass")),
+                com: v3(&j.com, b + at::COM, &p("com")),
+                inertia: m3(&j.inertia, b + at::INERTIA, &p("inertia")),
+                first_moment: v3(&j.first_moment, b + at::FIRST_MOMENT, &p("first_moment")),
+                inertia_origin: m3(
+                    &j.inertia_origin,
+                    b + at::INERTIA_ORIGIN,
+                    &p("inertia_origin"),
+                ),
+                armature: param(j.armature, b + at::ARMATURE, p("armature")),
                 damping: Sym::C(f64::NAN),
             }
         })
         .collect();
     KernelModel {
         joints,
-        gravity: v3(&km.gravity, "km.gravity"),
+        gravity: v3(&km.gravity, at::gravity(km.n()), "gravity"),
         customized: None,
     }
 }
@@ -260,7 +277,8 @@ fn operand(a: Arg, hoisted: &HashMap<u32, usize>) -> String {
 
 fn expression(node: &Node, arg: impl Fn(Arg) -> String) -> String {
     match node {
-        Node::Input(e) | Node::Param(e) => e.clone(),
+        Node::Input(e) => e.clone(),
+        Node::Param(index, _) => format!("p[{index}]"),
         Node::Neg(a) => format!("-{}", arg(*a)),
         Node::Bin(op, a, b) => {
             let o = match op {
@@ -280,7 +298,7 @@ fn operands(node: &Node) -> Vec<u32> {
         Arg::C(_) => None,
     };
     match node {
-        Node::Input(_) | Node::Param(_) => vec![],
+        Node::Input(_) | Node::Param(..) => vec![],
         Node::Neg(a) => n(a).into_iter().collect(),
         Node::Bin(_, a, b) => n(a).into_iter().chain(n(b)).collect(),
     }
@@ -431,7 +449,11 @@ pub fn generate<const N: usize>(km: &KernelModel<f64>, robot: &str) -> (String, 
     for (i, node) in nodes.iter().enumerate() {
         if !state[i] && needed.iter().any(|n| n[i]) {
             let e = expression(node, |a| operand(a, &no_hoist));
-            writeln!(model_code, "    let x{i} = {e};").unwrap();
+            match node {
+                Node::Param(_, name) => writeln!(model_code, "    let x{i} = {e}; // {name}"),
+                _ => writeln!(model_code, "    let x{i} = {e};"),
+            }
+            .unwrap();
             counts.per_model += usize::from(matches!(node, Node::Bin(..) | Node::Neg(_)));
         }
     }
@@ -475,26 +497,31 @@ pub fn {name}<T: Real>(
         )
         .unwrap();
     }
-    let mut checks = vec![format!("km.n() == {N}")];
-    for (i, j) in km.joints.iter().enumerate() {
-        checks.push(format!("km.joints[{i}].twist == Twist::{:?}", j.twist));
-    }
-    checks.extend(zeros.iter().map(|z| format!("{z} == 0.0")));
-    let checks = checks.join("\n        && ");
+    let twists = km
+        .joints
+        .iter()
+        .map(|j| format!("Twist::{:?}", j.twist))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let zero_list = zeros
+        .iter()
+        .map(|z| z.to_string())
+        .collect::<Vec<_>>()
+        .join(", ");
     let source = format!(
         r#"//! The customized model of `{robot}`'s structure: generated, do not edit.
 //!
-//! Written by `customized::tests::generated_model_is_current` from the general kernels
-//! (`FAULTARM_BLESS=1 cargo test --release generated_model_is_current` rewrites it). Each
-//! kernel performs the general kernel's operations that do not involve a zero parameter, in
-//! their order; {per_model} operations once per model give the {k} parameter expressions they
-//! read.
+//! Written by `crate::codegen` from the general kernels (`cargo run --release --features
+//! codegen --bin generate-customized` rewrites it). Each kernel performs the general kernel's
+//! operations that do not involve a zero parameter, in their order; {per_model} operations once
+//! per model give the {k} parameter expressions they read. `p` is the flat parameter list of
+//! `customized::layout`.
 
 #![allow(clippy::all, unused_parens)]
 
-use crate::dynamics::{{KernelModel, MatN, VecN}};
-use crate::kinematics::Twist;
+use crate::kernel::{{MatN, VecN}};
 use crate::lanes::Real;
+use crate::mdh::Twist;
 
 /// Joints of the structure.
 pub const N: usize = {N};
@@ -502,18 +529,56 @@ pub const N: usize = {N};
 /// Parameter expressions the kernels read.
 pub const K: usize = {k};
 
-/// Whether `km` has this structure: its joint count, its twists, and zeros where the
-/// customized model assumes them.
-pub fn matches(km: &KernelModel<f64>) -> bool {{
-    {checks}
+/// The twists of the structure.
+pub const TWISTS: [Twist; N] = [{twists}];
+
+/// The parameters the customized model assumes to be zero (indices in `p`).
+pub const ZEROS: [usize; {n_zeros}] = [{zero_list}];
+
+/// Whether a robot of twists `twists` and parameters `p` has this structure: its joint count,
+/// its twists, and zeros where the customized model assumes them.
+pub fn matches(twists: &[Twist], p: &[f64]) -> bool {{
+    twists == TWISTS && p.len() == {len} && ZEROS.iter().all(|&i| p[i] == 0.0)
 }}
 
-/// The parameter expressions of `km` (a model for which `matches` holds).
-pub fn hoist<T: Real>(km: &KernelModel<T>) -> [T; K] {{
+/// The parameter expressions of `p` (parameters for which `matches` holds).
+pub fn hoist<T: Real>(p: &[T]) -> [T; K] {{
 {model_code}    [{k_list}]
 }}
 {kernel_code}"#,
         per_model = counts.per_model,
+        n_zeros = zeros.len(),
+        len = at::len(N),
     );
     (source, counts)
+}
+
+/// Where the customized model of `paper5` is checked in.
+pub const PAPER5_PATH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/rust/customized/paper5.rs");
+
+/// The customized model of the reference robot `paper5`, as the generator writes it today.
+pub fn paper5_source() -> (String, Counts) {
+    let model = Model::from_toml_str(PAPER5_TOML, "paper5").expect("the embedded robot loads");
+    generate::<5>(model.kernel(), "paper5")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `paper5.rs` is what the generator writes for `paper5` today (rewrite it with
+    /// `cargo run --release --features codegen --bin generate-customized`, or with
+    /// FAULTARM_BLESS=1 set, after a change to the general kernels or to the robot's structure).
+    #[test]
+    fn generated_model_is_current() {
+        let (source, counts) = paper5_source();
+        if std::env::var_os("FAULTARM_BLESS").is_some() {
+            std::fs::write(PAPER5_PATH, &source).unwrap();
+        }
+        eprintln!("customized paper5: {counts:?}");
+        assert!(
+            source == include_str!("../customized/paper5.rs"),
+            "rust/customized/paper5.rs is stale: rerun with FAULTARM_BLESS=1"
+        );
+    }
 }

@@ -1,0 +1,181 @@
+//! The robot as constants: modified Denavit-Hartenberg geometry (Khalil-Kleinfinger), link
+//! inertias, DC-motor parameters, joint limits; parsing and validation of robot files.
+//!
+//! A robot file is TOML (or the same structure as JSON, which is how Python dicts arrive).
+//! Every error names the source, the joint (1-based) and the field.
+//!
+//! * `spec`: the file's structure (serde);
+//! * `validate`: the checks and the conversion to SI units and radians;
+//! * `source`: where in the text an error is (line, joint, field);
+//! * `constants`: what the dynamics kernels read, computed at load (`KernelModel`);
+//! * `error`: `ModelError`.
+
+mod constants;
+mod error;
+mod source;
+mod spec;
+mod validate;
+
+pub use crate::kernel::MAX_JOINTS;
+pub use constants::{KernelJoint, KernelModel};
+pub use error::ModelError;
+pub use spec::{JointSpec, LinkSpec, MotorSpec, RobotSpec};
+
+use nalgebra::{Matrix3, Vector3};
+use source::{find_line, one_line, path_error};
+
+/// One joint of the validated model, in SI units and radians.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Joint {
+    pub alpha: f64,
+    pub sin_alpha: f64,
+    pub cos_alpha: f64,
+    pub d: f64,
+    pub theta: f64,
+    pub r: f64,
+    pub limits: [f64; 2],
+    pub mass: f64,
+    /// Centre of mass in the joint's frame (m).
+    pub com: Vector3<f64>,
+    /// Inertia about the centre of mass, in the joint's frame (kg m²).
+    pub inertia: Matrix3<f64>,
+    pub rotor_inertia: f64,
+    pub viscous_friction: f64,
+    pub gear_ratio: f64,
+    pub torque_constant: f64,
+    pub amplifier_gain: f64,
+    pub voltage_limit: f64,
+}
+
+impl Joint {
+    /// Reflected rotor inertia Ia N² (kg m², joint side).
+    pub fn armature(&self) -> f64 {
+        self.rotor_inertia * self.gear_ratio * self.gear_ratio
+    }
+    /// Reflected viscous friction Fv N² (N m s/rad, joint side).
+    pub fn damping(&self) -> f64 {
+        self.viscous_friction * self.gear_ratio * self.gear_ratio
+    }
+    /// Voltage-to-joint-torque gain N Kc K (N m/V).
+    pub fn torque_per_volt(&self) -> f64 {
+        self.gear_ratio * self.torque_constant * self.amplifier_gain
+    }
+}
+
+/// The validated robot: constants only (the Model of a Model/Data split).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Model {
+    pub spec: RobotSpec,
+    pub gravity: Vector3<f64>,
+    pub joints: Vec<Joint>,
+    /// The constants the dynamics kernels read, derived from `joints` and `gravity`.
+    kernel: KernelModel<f64>,
+}
+
+impl Model {
+    pub fn n(&self) -> usize {
+        self.joints.len()
+    }
+
+    pub fn kernel(&self) -> &KernelModel<f64> {
+        &self.kernel
+    }
+
+    /// Parse and validate a TOML robot description. `source` names the file in errors.
+    pub fn from_toml_str(text: &str, source: &str) -> Result<Self, ModelError> {
+        let de = toml::Deserializer::parse(text).map_err(|e| ModelError {
+            source: source.to_string(),
+            joint: None,
+            field: None,
+            line: e.span().map(|s| text[..s.start].lines().count().max(1)),
+            message: one_line(&e.to_string()),
+        })?;
+        let with_line = |mut e: ModelError| {
+            if e.line.is_none() {
+                e.line = find_line(text, e.joint, e.field.as_deref());
+            }
+            e
+        };
+        let spec: RobotSpec = serde_path_to_error::deserialize(de).map_err(|e| {
+            with_line(path_error(
+                source,
+                e.path().to_string(),
+                e.inner().to_string(),
+            ))
+        })?;
+        Self::from_spec(spec, source).map_err(with_line)
+    }
+
+    /// Parse and validate the same structure given as JSON (how Python dicts arrive).
+    pub fn from_json_str(text: &str, source: &str) -> Result<Self, ModelError> {
+        let mut de = serde_json::Deserializer::from_str(text);
+        let spec: RobotSpec = serde_path_to_error::deserialize(&mut de)
+            .map_err(|e| path_error(source, e.path().to_string(), e.inner().to_string()))?;
+        Self::from_spec(spec, source)
+    }
+
+    pub fn to_toml_string(&self) -> String {
+        toml::to_string(&self.spec).expect("a validated spec serializes")
+    }
+
+    pub fn to_json_string(&self) -> String {
+        serde_json::to_string(&self.spec).expect("a validated spec serializes")
+    }
+
+    /// Validate a spec and convert it to SI/radians.
+    pub fn from_spec(spec: RobotSpec, source: &str) -> Result<Self, ModelError> {
+        let joints = validate::joints(&spec, source)?;
+        let gravity = Vector3::from(spec.gravity);
+        let kernel = KernelModel::from_joints(&joints, gravity);
+        Ok(Model {
+            spec,
+            gravity,
+            joints,
+            kernel,
+        })
+    }
+
+    /// Joint limits (rad) as (low, high) vectors.
+    pub fn limits(&self) -> (Vec<f64>, Vec<f64>) {
+        (
+            self.joints.iter().map(|j| j.limits[0]).collect(),
+            self.joints.iter().map(|j| j.limits[1]).collect(),
+        )
+    }
+}
+
+/// The embedded reference robot `paper5` (TOML text).
+pub const PAPER5_TOML: &str = include_str!("../../python/faultarm/models/paper5.toml");
+
+/// Names of the embedded robots and their TOML text.
+pub fn embedded(name: &str) -> Option<&'static str> {
+    match name {
+        "paper5" => Some(PAPER5_TOML),
+        _ => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper5_loads() {
+        let m = Model::from_toml_str(PAPER5_TOML, "paper5.toml").unwrap();
+        assert_eq!(m.n(), 5);
+        assert!((m.joints[0].r - 0.81).abs() < 1e-15);
+        assert!((m.joints[1].alpha - std::f64::consts::FRAC_PI_2).abs() < 1e-15);
+    }
+
+    #[test]
+    fn errors_name_joint_and_field() {
+        let bad = PAPER5_TOML.replacen("mass = 4.0", "mass = -4.0", 1);
+        let e = Model::from_toml_str(&bad, "x.toml").unwrap_err();
+        assert_eq!(e.joint, Some(2));
+        assert_eq!(e.field.as_deref(), Some("link.mass"));
+        let bad = PAPER5_TOML.replacen("gear_ratio = 100.0", "gear_ratio = 100.0\nfoo = 1", 1);
+        let e = Model::from_toml_str(&bad, "x.toml").unwrap_err();
+        assert_eq!(e.joint, Some(1));
+        assert!(e.message.contains("unknown field"), "{e}");
+    }
+}

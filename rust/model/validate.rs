@@ -1,0 +1,176 @@
+//! Validation of a robot file: every value finite, limits ordered, masses and motor constants
+//! positive, inertias physically valid; and the conversion to SI units and radians.
+
+use super::error::ModelError;
+use super::spec::RobotSpec;
+use super::{Joint, MAX_JOINTS};
+use crate::mdh::sin_cos_deg;
+use nalgebra::{Matrix3, Vector3};
+
+/// The joints of a valid `spec`, in SI units and radians; the first error otherwise, naming
+/// `source`, the joint (1-based) and the field.
+pub(super) fn joints(spec: &RobotSpec, source: &str) -> Result<Vec<Joint>, ModelError> {
+    let err = |joint: Option<usize>, field: &str, message: String| ModelError {
+        source: source.to_string(),
+        joint,
+        field: Some(field.to_string()),
+        line: None,
+        message,
+    };
+    let n = spec.joints.len();
+    if n == 0 || n > MAX_JOINTS {
+        return Err(err(
+            None,
+            "joints",
+            format!("a serial chain of 1 to {MAX_JOINTS} revolute joints is needed, got {n}"),
+        ));
+    }
+    if spec.name.trim().is_empty() {
+        return Err(err(None, "name", "must not be empty".into()));
+    }
+    for (k, g) in spec.gravity.iter().enumerate() {
+        if !g.is_finite() {
+            return Err(err(
+                None,
+                "gravity",
+                format!("component {k} is not finite ({g})"),
+            ));
+        }
+    }
+    let mut joints = Vec::with_capacity(n);
+    for (i, js) in spec.joints.iter().enumerate() {
+        let j = Some(i + 1);
+        let finite = |field: &str, values: &[f64]| -> Result<(), ModelError> {
+            match values.iter().find(|v| !v.is_finite()) {
+                Some(v) => Err(err(j, field, format!("must be finite, got {v}"))),
+                None => Ok(()),
+            }
+        };
+        finite("alpha_deg", &[js.alpha_deg])?;
+        finite("d", &[js.d])?;
+        finite("theta_deg", &[js.theta_deg])?;
+        finite("r", &[js.r])?;
+        finite("limits_deg", &js.limits_deg)?;
+        finite("link.mass", &[js.link.mass])?;
+        finite("link.com", &js.link.com)?;
+        finite("link.inertia", &js.link.inertia.concat())?;
+        let m = &js.motor;
+        for (field, v) in [
+            ("motor.rotor_inertia", m.rotor_inertia),
+            ("motor.viscous_friction", m.viscous_friction),
+            ("motor.gear_ratio", m.gear_ratio),
+            ("motor.torque_constant", m.torque_constant),
+            ("motor.amplifier_gain", m.amplifier_gain),
+            ("motor.voltage_limit", m.voltage_limit),
+        ] {
+            finite(field, &[v])?;
+        }
+        let [lo, hi] = js.limits_deg;
+        if lo >= hi {
+            return Err(err(
+                j,
+                "limits_deg",
+                format!("low ({lo}) must be below high ({hi})"),
+            ));
+        }
+        if js.link.mass <= 0.0 {
+            return Err(err(
+                j,
+                "link.mass",
+                format!("must be positive, got {}", js.link.mass),
+            ));
+        }
+        let inertia = Matrix3::from_fn(|r, c| js.link.inertia[r][c]);
+        check_inertia(&inertia).map_err(|msg| err(j, "link.inertia", msg))?;
+        for (field, v) in [
+            ("motor.rotor_inertia", m.rotor_inertia),
+            ("motor.viscous_friction", m.viscous_friction),
+        ] {
+            if v < 0.0 {
+                return Err(err(j, field, format!("must be non-negative, got {v}")));
+            }
+        }
+        for (field, v) in [
+            ("motor.gear_ratio", m.gear_ratio),
+            ("motor.torque_constant", m.torque_constant),
+            ("motor.amplifier_gain", m.amplifier_gain),
+            ("motor.voltage_limit", m.voltage_limit),
+        ] {
+            if v <= 0.0 {
+                return Err(err(j, field, format!("must be positive, got {v}")));
+            }
+        }
+        let alpha = js.alpha_deg.to_radians();
+        // exact at the multiples of 90° (the kernels then skip the products with 0 and 1)
+        let (sin_alpha, cos_alpha) = sin_cos_deg(js.alpha_deg);
+        let com = Vector3::from(js.link.com);
+        joints.push(Joint {
+            alpha,
+            sin_alpha,
+            cos_alpha,
+            d: js.d,
+            theta: js.theta_deg.to_radians(),
+            r: js.r,
+            limits: [lo.to_radians(), hi.to_radians()],
+            mass: js.link.mass,
+            com,
+            inertia,
+            rotor_inertia: m.rotor_inertia,
+            viscous_friction: m.viscous_friction,
+            gear_ratio: m.gear_ratio,
+            torque_constant: m.torque_constant,
+            amplifier_gain: m.amplifier_gain,
+            voltage_limit: m.voltage_limit,
+        });
+    }
+    for (name, values) in &spec.configurations_deg {
+        let field = format!("configurations_deg.{name}");
+        if values.len() != n {
+            return Err(err(
+                None,
+                &field,
+                format!("needs {n} angles, got {}", values.len()),
+            ));
+        }
+        if let Some(v) = values.iter().find(|v| !v.is_finite()) {
+            return Err(err(None, &field, format!("must be finite, got {v}")));
+        }
+    }
+    Ok(joints)
+}
+
+/// A physically valid inertia about the centre of mass: symmetric, positive definite, and its
+/// principal moments satisfy the triangle inequality (each at most the sum of the other two).
+fn check_inertia(i: &Matrix3<f64>) -> Result<(), String> {
+    let scale = i.abs().max().max(f64::MIN_POSITIVE);
+    if (i - i.transpose()).abs().max() > 1e-12 * scale {
+        return Err("must be symmetric".into());
+    }
+    let eig = i.symmetric_eigenvalues();
+    let (a, b, c) = (eig[0], eig[1], eig[2]);
+    if a.min(b).min(c) <= 0.0 {
+        return Err(format!(
+            "must be positive definite, principal moments are ({a:.6e}, {b:.6e}, {c:.6e})"
+        ));
+    }
+    let tol = 1e-9 * scale;
+    if a > b + c + tol || b > a + c + tol || c > a + b + tol {
+        return Err(format!(
+            "principal moments ({a:.6e}, {b:.6e}, {c:.6e}) break the triangle inequality (each must be at most the sum of the other two)"
+        ));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn triangle_inequality_is_checked() {
+        let i = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 2.5));
+        assert!(check_inertia(&i).unwrap_err().contains("triangle"));
+        let i = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 2.0));
+        assert!(check_inertia(&i).is_ok());
+    }
+}
