@@ -7,7 +7,7 @@
 #[macro_use]
 pub mod kernel;
 
-pub mod campaign;
+pub mod batch;
 #[cfg(any(test, feature = "codegen"))]
 pub mod codegen;
 pub mod customized;
@@ -17,7 +17,6 @@ pub mod faults;
 pub mod integrate;
 pub mod kinematics;
 pub mod lanes;
-pub mod lockstep;
 pub mod mdh;
 pub mod model;
 pub mod momentum;

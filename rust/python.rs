@@ -789,7 +789,7 @@ impl PySimulation {
 // Campaigns
 // ------------------------------------------------------------------------------------------
 
-use crate::campaign::{run_batch as core_run_batch, Job};
+use crate::batch::{run_batch as core_run_batch, Job};
 
 /// Run many closed loops in parallel in Rust (rayon, GIL released). `configs`, `x0s`, `z0s`,
 /// `splits` (peak split times, s) are lists of equal length. Returns one dict per run with

@@ -1,9 +1,9 @@
 //! Many closed-loop runs in parallel (rayon), each reduced to a summary: the events and the
 //! peak of every residual channel before and after a reference time (the fault onset).
 
+use super::lockstep::{compatible, run_lanes};
 use crate::decision::{Detection, Isolation, FAMILIES};
 use crate::lanes::LANES;
-use crate::lockstep::{compatible, run_lanes};
 use crate::model::Model;
 use crate::sim::{Peaks, SimConfig, SimError, Simulation};
 use rayon::prelude::*;

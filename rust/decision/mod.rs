@@ -35,13 +35,17 @@
 //! Without a momentum family the class is unknown and the joint is the detecting channel (the
 //! paper's case: one residual, no isolation).
 
-pub const FAMILIES: usize = 4;
+//!
+//! The three isolation rules are functions of their inputs in `rules`; `Decision` keeps the
+//! state they read (peaks, the previous innovation, the tail of the momentum residual).
 
-/// Persistence test (rule 3): a momentum residual whose mean over the last 0.25 ms before
-/// t_d + `persistence` is at least this share of its window peak is a persisting torque (an
-/// actuator fault); the response to a velocity step has decayed to about e^(−K_O · 13 ms)
-/// ≈ 0.5 of it by then (K_O = 50/s).
-pub const PERSISTENT_RATIO: f64 = 0.75;
+pub mod rules;
+
+use crate::kernel::MAX_JOINTS;
+
+pub use rules::PERSISTENT_RATIO;
+
+pub const FAMILIES: usize = 4;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Family {
@@ -250,7 +254,7 @@ impl Decision {
         }
         let had_isolation = self.isolation.is_some();
         let n = self.cfg.enabled.len();
-        let mut rat = [[0.0f64; crate::model::MAX_JOINTS]; FAMILIES];
+        let mut rat = [[0.0f64; MAX_JOINTS]; FAMILIES];
         for fam in Family::ALL {
             if let (Some(r), Some(th)) = (
                 residuals[fam as usize],
@@ -283,16 +287,13 @@ impl Decision {
         }
         // 1. jump
         if self.isolation.is_none() && t <= t_w && has(Family::Innovation) {
-            let jump = (0..n)
-                .filter(|&c| self.cfg.enabled[c])
-                .filter(|&c| {
-                    ratio(Family::Innovation, c) > self.cfg.jump_ratio
-                        && self.prev_innovation[c] < 1.0
-                })
-                .max_by(|&a, &b| {
-                    ratio(Family::Innovation, a).total_cmp(&ratio(Family::Innovation, b))
-                });
-            if let Some(k) = jump {
+            let inn = &rat[Family::Innovation as usize][..n];
+            if let Some(k) = rules::jump(
+                inn,
+                &self.prev_innovation,
+                &self.cfg.enabled,
+                self.cfg.jump_ratio,
+            ) {
                 self.confirm(final_iso(FaultClass::Sensor, k));
             }
         }
@@ -322,29 +323,20 @@ impl Decision {
                 let thr = self.cfg.thresholds[Family::Momentum as usize]
                     .as_ref()
                     .expect("momentum family");
-                let mut coupled: Option<(usize, f64)> = None;
                 if self.mass.is_none() {
                     self.mass = mass();
                 }
-                if let Some(m) = &self.mass {
-                    for k in (0..n).filter(|&k| k != j && self.cfg.enabled[k]) {
-                        let e = pj * thr[j] * m[(k, j)].abs() / m[(j, j)] / thr[k];
-                        if coupled.is_none_or(|(_, best)| e > best) {
-                            coupled = Some((k, e));
-                        }
-                    }
-                }
-                match coupled {
-                    Some((k, e)) if e >= 1.0 => {
-                        let pk = self.since_det[Family::Momentum as usize][k];
-                        let class = if pk >= 0.5 * e {
-                            FaultClass::Sensor
-                        } else {
-                            FaultClass::Actuator
-                        };
-                        self.confirm(final_iso(class, j));
-                    }
-                    _ => self.isolation = Some(final_iso(FaultClass::Actuator, j)),
+                let momentum_peaks = &self.since_det[Family::Momentum as usize];
+                match rules::coupling(
+                    j,
+                    pj,
+                    thr,
+                    self.mass.as_ref(),
+                    momentum_peaks,
+                    &self.cfg.enabled,
+                ) {
+                    Some(class) => self.confirm(final_iso(class, j)),
+                    None => self.isolation = Some(final_iso(FaultClass::Actuator, j)),
                 }
             }
         }
@@ -356,15 +348,12 @@ impl Decision {
                 self.tail_count += 1;
             }
             if t >= t_p {
-                let pj = self.window_peak[j].max(f64::MIN_POSITIVE);
-                let g = self.tail_sum / self.tail_count.max(1) as f64 / pj;
-                let class = if g >= PERSISTENT_RATIO
-                    || self.since_det[Family::Innovation as usize][j] > 1.0
-                {
-                    FaultClass::Actuator
-                } else {
-                    FaultClass::Sensor
-                };
+                let class = rules::persistence(
+                    self.tail_sum,
+                    self.tail_count,
+                    self.window_peak[j],
+                    self.since_det[Family::Innovation as usize][j],
+                );
                 self.confirmed = Some(final_iso(class, j));
             }
         }

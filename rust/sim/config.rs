@@ -1,0 +1,191 @@
+//! The configuration of a closed-loop simulation: controller, sensors, observer, residuals,
+//! decision and faults, and its check against the model's joint count.
+
+use super::SimError;
+use crate::decision::{DecisionConfig, Family};
+use crate::faults::Fault;
+use crate::model::Model;
+use crate::observer::LinearObserver;
+use nalgebra::DMatrix;
+
+/// v = v_e − Kp (y_sel − q_ref) − Kv q̂̇. Rows of a braked joint are zero (its motor is off).
+#[derive(Clone, Debug)]
+pub struct Controller {
+    pub q_ref: Vec<f64>,
+    pub v_e: Vec<f64>,
+    pub kp: DMatrix<f64>,
+    pub kv: DMatrix<f64>,
+    /// Per joint: take the position for the control law from the linear observer's ŷ instead
+    /// of the measurement (a sensor declared faulty).
+    pub position_from_estimate: Vec<bool>,
+}
+
+/// Encoder model: y = Δ round((q + w)/Δ), w ~ N(0, σ²), seeded.
+#[derive(Clone, Debug)]
+pub struct Sensors {
+    pub noise_std: Vec<f64>,
+    pub resolution: Vec<f64>,
+    pub seed: u64,
+}
+
+/// Which velocity feeds the momentum residual.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VelocitySource {
+    LinearObserver,
+    NonlinearObserver,
+}
+
+#[derive(Clone, Debug)]
+pub struct ResidualConfig {
+    /// Model used by the residual generators (may differ from the plant: parameter errors).
+    pub model: Model,
+    /// Nonlinear observer bandwidth ω per joint (rad/s), None: not run.
+    pub nonlinear_observer: Option<Vec<f64>>,
+    /// Momentum-residual gains K_O per joint (1/s), None: not run.
+    pub momentum_gain: Option<Vec<f64>>,
+    pub velocity_source: VelocitySource,
+    /// Observer bank: (fast bandwidth ω, slow bandwidth ω_s (rad/s), update period in steps);
+    /// None: not run. Observer j corrects joint j only slowly (ω_s) and every other joint fast
+    /// (ω), so its output error on joint j, |y_j − q̂ʲ_j|, reacts to a fault of sensor j while
+    /// its other joints keep it on the true trajectory.
+    pub bank: Option<(f64, f64, usize)>,
+}
+
+#[derive(Clone, Debug)]
+pub struct SimConfig {
+    pub dt: f64,
+    pub controller: Controller,
+    pub observer: LinearObserver,
+    pub sensors: Sensors,
+    pub faults: Vec<Fault>,
+    pub residuals: ResidualConfig,
+    pub decision: DecisionConfig,
+    /// Keep every k-th step in the result buffers.
+    pub record_every: usize,
+}
+
+pub(super) fn check_vec(name: &str, v: &[f64], n: usize) -> Result<(), SimError> {
+    if v.len() != n {
+        return Err(SimError::Config(format!(
+            "{name}: expected length {n}, got {}",
+            v.len()
+        )));
+    }
+    if let Some(k) = v.iter().position(|x| !x.is_finite()) {
+        return Err(SimError::Config(format!(
+            "{name}: element {k} is not finite"
+        )));
+    }
+    Ok(())
+}
+
+fn check_mat(name: &str, m: &DMatrix<f64>, r: usize, c: usize) -> Result<(), SimError> {
+    if m.nrows() != r || m.ncols() != c {
+        return Err(SimError::Config(format!(
+            "{name}: expected shape ({r}, {c}), got ({}, {})",
+            m.nrows(),
+            m.ncols()
+        )));
+    }
+    if m.iter().any(|x| !x.is_finite()) {
+        return Err(SimError::Config(format!(
+            "{name}: contains a non-finite value"
+        )));
+    }
+    Ok(())
+}
+
+impl SimConfig {
+    pub fn validate(&self, n: usize) -> Result<(), SimError> {
+        if !(self.dt.is_finite() && self.dt > 0.0) {
+            return Err(SimError::Config(format!(
+                "dt: must be a positive step size (s), got {}",
+                self.dt
+            )));
+        }
+        let c = &self.controller;
+        check_vec("controller.q_ref", &c.q_ref, n)?;
+        check_vec("controller.v_e", &c.v_e, n)?;
+        check_mat("controller.kp", &c.kp, n, n)?;
+        check_mat("controller.kv", &c.kv, n, n)?;
+        if c.position_from_estimate.len() != n {
+            return Err(SimError::Config(format!(
+                "controller.position_from_estimate: expected {n} flags"
+            )));
+        }
+        self.observer.check(n).map_err(SimError::Config)?;
+        check_vec("sensors.noise_std", &self.sensors.noise_std, n)?;
+        check_vec("sensors.resolution", &self.sensors.resolution, n)?;
+        if self
+            .sensors
+            .noise_std
+            .iter()
+            .chain(&self.sensors.resolution)
+            .any(|&x| x < 0.0)
+        {
+            return Err(SimError::Config(
+                "sensors: noise_std and resolution must be non-negative".into(),
+            ));
+        }
+        for (k, f) in self.faults.iter().enumerate() {
+            if f.joint >= n {
+                return Err(SimError::Config(format!(
+                    "faults[{k}]: joint {} does not exist on a {n}-joint arm",
+                    f.joint + 1
+                )));
+            }
+            if !f.onset.is_finite() || f.end.is_nan() || f.end <= f.onset {
+                return Err(SimError::Config(format!(
+                    "faults[{k}]: needs a finite onset before its end"
+                )));
+            }
+        }
+        if self.residuals.model.n() != n {
+            return Err(SimError::Config(
+                "residuals.model: joint count differs from the plant's".into(),
+            ));
+        }
+        if let Some(w) = &self.residuals.nonlinear_observer {
+            check_vec("residuals.nonlinear_observer", w, n)?;
+        }
+        if let Some(g) = &self.residuals.momentum_gain {
+            check_vec("residuals.momentum_gain", g, n)?;
+            if self.residuals.velocity_source == VelocitySource::NonlinearObserver
+                && self.residuals.nonlinear_observer.is_none()
+            {
+                return Err(SimError::Config("residuals: the momentum residual's velocity source is the nonlinear observer, which is not configured".into()));
+            }
+        }
+        if let Some((w, ws, every)) = self.residuals.bank {
+            if !(w.is_finite() && w > 0.0 && ws.is_finite() && ws > 0.0) || every == 0 {
+                return Err(SimError::Config(
+                    "residuals.bank: needs a positive bandwidth and period".into(),
+                ));
+            }
+        }
+        for (k, thr) in self.decision.thresholds.iter().enumerate() {
+            if let Some(t) = thr {
+                check_vec(
+                    &format!("decision.thresholds[{}]", Family::ALL[k].name()),
+                    t,
+                    n,
+                )?;
+                if t.iter().any(|&x| x <= 0.0) {
+                    return Err(SimError::Config(format!(
+                        "decision.thresholds[{}]: must be positive",
+                        Family::ALL[k].name()
+                    )));
+                }
+            }
+        }
+        if self.decision.enabled.len() != n {
+            return Err(SimError::Config(format!(
+                "decision.enabled: expected {n} flags"
+            )));
+        }
+        if self.record_every == 0 {
+            return Err(SimError::Config("record_every: must be at least 1".into()));
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,467 @@
+//! The run loop and the closed-loop step, in the order of the module doc of `sim`: the first
+//! part (locks, measurement, residuals, control law, faults, decision, record) and the rest
+//! (observers, plant, end of step), for the model's joint count `N`.
+
+use super::record::prefault;
+use super::{Record, SimError, Simulation, StopReason, VelocitySource};
+use crate::decision::FAMILIES;
+use crate::dynamics::crba;
+use crate::faults::{self};
+use crate::kernel::head;
+use crate::model::MAX_JOINTS;
+use crate::observer::NonlinearObserver;
+use nalgebra::DVector;
+use rand_distr::{Distribution, StandardNormal};
+
+/// What the first part of a step leaves for the rest of it (filled in place: moving it
+/// costs a `memcpy` per step).
+#[derive(Default)]
+pub(crate) struct StepState {
+    pub t: f64,
+    /// Joint torque the residual generators assume (from the commanded voltage).
+    pub tau_cmd: [f64; MAX_JOINTS],
+    /// Joint torque applied to the plant (faults included).
+    pub tau: [f64; MAX_JOINTS],
+    pub locked: [bool; MAX_JOINTS],
+    /// Commanded (clipped) and applied voltages, and the paper's residual y − ŷ.
+    pub v_cmd: [f64; MAX_JOINTS],
+    pub v_app: [f64; MAX_JOINTS],
+    pub r_l: [f64; MAX_JOINTS],
+    pub bank_due: bool,
+    pub det: bool,
+    pub iso: bool,
+}
+
+/// The velocity estimate `src` names: the linear observer's, or the nonlinear observer's (of
+/// `n` joints). A function of the fields, so that callers can hold other fields mutably.
+fn velocity_from<'a>(
+    src: VelocitySource,
+    qd_hat: &'a DVector<f64>,
+    nlo: &'a Option<NonlinearObserver>,
+    n: usize,
+) -> &'a [f64] {
+    match src {
+        VelocitySource::LinearObserver => qd_hat.as_slice(),
+        VelocitySource::NonlinearObserver => &nlo.as_ref().expect("validated").x[n..],
+    }
+}
+
+impl Simulation {
+    /// Run until `t_end` (s) or the first event asked for; returns the record and the reason.
+    pub fn run(
+        &mut self,
+        t_end: f64,
+        stop_on_detection: bool,
+        stop_on_isolation: bool,
+    ) -> Result<(Record, StopReason), SimError> {
+        let steps = self.steps_to(t_end);
+        self.run_steps(steps, stop_on_detection, stop_on_isolation)
+    }
+
+    /// `run` for a number of steps (what `run` counts once from `t_end`). On x86-64 CPUs with
+    /// FMA and AVX2 (checked at run time) the loop runs in a copy compiled for them, with the
+    /// step inlined; it performs the same IEEE operations (as the kernels' copies, see
+    /// `kernel.rs`), so its results are the same bit for bit.
+    pub(crate) fn run_steps(
+        &mut self,
+        steps: usize,
+        stop_on_detection: bool,
+        stop_on_isolation: bool,
+    ) -> Result<(Record, StopReason), SimError> {
+        #[cfg(target_arch = "x86_64")]
+        {
+            #[target_feature(enable = "avx2,fma")]
+            unsafe fn fast(
+                sim: &mut Simulation,
+                steps: usize,
+                stop_on_detection: bool,
+                stop_on_isolation: bool,
+            ) -> Result<(Record, StopReason), SimError> {
+                sim.run_steps_plain(steps, stop_on_detection, stop_on_isolation)
+            }
+            if std::is_x86_feature_detected!("fma") && std::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU supports the features `fast` is compiled for.
+                return unsafe { fast(self, steps, stop_on_detection, stop_on_isolation) };
+            }
+        }
+        self.run_steps_plain(steps, stop_on_detection, stop_on_isolation)
+    }
+
+    /// `run_steps` in the baseline instruction set.
+    #[inline(always)]
+    pub(crate) fn run_steps_plain(
+        &mut self,
+        steps: usize,
+        stop_on_detection: bool,
+        stop_on_isolation: bool,
+    ) -> Result<(Record, StopReason), SimError> {
+        with_n!(self.n(), N => self.run_steps_n::<N>(steps, stop_on_detection, stop_on_isolation))
+    }
+
+    /// `run_steps_plain` for the model's `N` joints.
+    #[inline(always)]
+    fn run_steps_n<const N: usize>(
+        &mut self,
+        steps: usize,
+        stop_on_detection: bool,
+        stop_on_isolation: bool,
+    ) -> Result<(Record, StopReason), SimError> {
+        let n = N;
+        let every = self.cfg.record_every;
+        let mut rec = Record::default();
+        let cap = if self.peaks.is_some() {
+            0
+        } else {
+            steps / every + 2
+        };
+        for buf in [
+            &mut rec.q,
+            &mut rec.qd,
+            &mut rec.y,
+            &mut rec.q_hat,
+            &mut rec.qd_hat,
+            &mut rec.v_cmd,
+            &mut rec.v_applied,
+            &mut rec.r_luenberger,
+            &mut rec.locked,
+        ] {
+            buf.reserve(cap * n);
+            prefault(buf);
+        }
+        rec.t.reserve(cap);
+        prefault(&mut rec.t);
+        let mut reason = StopReason::EndTime;
+        let mut st = StepState::default();
+        for _ in 0..steps {
+            self.step_begin::<N>(&mut st, &mut rec)?;
+            self.step_observers(&st)?;
+            self.step_plant::<N>(&st)?;
+            self.step_end::<N>(&st)?;
+            let (det, iso) = (st.det, st.iso);
+            if (stop_on_detection && det) || (stop_on_isolation && iso) {
+                reason = if iso && stop_on_isolation {
+                    StopReason::Isolation
+                } else {
+                    StopReason::Detection
+                };
+                break;
+            }
+        }
+        Ok((rec, reason))
+    }
+
+    /// The number of steps from now to `t_end`.
+    pub fn steps_to(&self, t_end: f64) -> usize {
+        ((t_end - self.t) / self.cfg.dt - 1e-9).ceil().max(0.0) as usize
+    }
+
+    /// One step's first part: locks, measurement, residuals and estimates, control law and
+    /// faults, momentum, decision, record (or peaks), linear observer update. What the rest of
+    /// the step needs is written to `st`.
+    #[inline(always)]
+    pub(crate) fn step_begin<const N: usize>(
+        &mut self,
+        st: &mut StepState,
+        rec: &mut Record,
+    ) -> Result<(), SimError> {
+        self.step_measure::<N>(st)?;
+        self.momentum_terms();
+        self.step_decide::<N>(st, rec);
+        Ok(())
+    }
+
+    /// The momentum residual's terms at the measurements of `step_measure` (if it runs).
+    #[inline(always)]
+    pub(crate) fn momentum_terms(&mut self) {
+        if let Some(m) = &mut self.momentum {
+            let n = self.plant.n();
+            let src = self.cfg.residuals.velocity_source;
+            let qd_src = velocity_from(src, &self.qd_hat, &self.nlo, n);
+            m.compute_terms(
+                &self.cfg.residuals.model,
+                &mut self.res_data,
+                &self.y_res,
+                qd_src,
+            );
+        }
+    }
+
+    /// The velocity the momentum residual uses (`ResidualConfig::velocity_source`).
+    pub(crate) fn momentum_velocity(&self) -> &[f64] {
+        let src = self.cfg.residuals.velocity_source;
+        velocity_from(src, &self.qd_hat, &self.nlo, self.n())
+    }
+
+    /// `step_begin` up to the momentum terms: locks, measurement, residuals and estimates,
+    /// control law and faults, and the measurements the residual generators use.
+    #[inline(always)]
+    pub(crate) fn step_measure<const N: usize>(
+        &mut self,
+        st: &mut StepState,
+    ) -> Result<(), SimError> {
+        debug_assert_eq!(
+            N,
+            self.n(),
+            "the step is compiled for the model's joint count"
+        );
+        let n = N;
+        let StepState {
+            v_cmd,
+            v_app,
+            tau_cmd,
+            tau,
+            r_l,
+            locked,
+            ..
+        } = st;
+        locked.fill(false);
+        let t = self.t;
+        // 1. locks active now (faults and brakes)
+        locked[..n].copy_from_slice(&self.brakes[..n]);
+        faults::jammed(&self.cfg.faults, t, &mut locked[..n]);
+        if locked[..n] != self.locked_prev[..n] {
+            self.apply_locks(&locked[..n])?;
+        }
+        // 2. measurement
+        for i in 0..n {
+            let mut yi = self.x[i];
+            let s = self.cfg.sensors.noise_std[i];
+            if s > 0.0 {
+                let w: f64 = StandardNormal.sample(&mut self.rng);
+                yi += s * w;
+            }
+            let res = self.cfg.sensors.resolution[i];
+            if res > 0.0 {
+                yi = res * (yi / res).round();
+            }
+            self.y[i] = yi;
+        }
+        faults::apply_to_measurement(&self.cfg.faults, t, &mut self.y, &mut self.stuck);
+        // 3. residuals and estimates
+        self.obs.outputs::<N>(
+            self.z.as_slice(),
+            self.y_hat.as_mut_slice(),
+            self.qd_hat.as_mut_slice(),
+        );
+        for i in 0..n {
+            r_l[i] = self.y[i] - self.y_hat[i];
+        }
+        if let Some(nlo) = &self.nlo {
+            nlo.innovation(&self.y, &mut self.innov);
+        }
+        // 4. control law, clipping, actuator faults
+        let c = &self.cfg.controller;
+        let mut e = [0.0; MAX_JOINTS];
+        for j in 0..n {
+            let pos = if c.position_from_estimate[j] {
+                self.y_hat[j]
+            } else {
+                self.y[j]
+            };
+            e[j] = pos - c.q_ref[j];
+        }
+        let qd_hat = self.qd_hat.as_slice();
+        for i in 0..n {
+            let mut v = c.v_e[i];
+            for j in 0..n {
+                v -= c.kp[(i, j)] * e[j] + c.kv[(i, j)] * qd_hat[j];
+            }
+            let lim = self.plant.model.joints[i].voltage_limit;
+            v_cmd[i] = if self.brakes[i] {
+                0.0
+            } else {
+                v.clamp(-lim, lim)
+            };
+        }
+        v_app[..n].copy_from_slice(&v_cmd[..n]);
+        faults::apply_to_voltage(&self.cfg.faults, t, &mut v_app[..n]);
+        self.plant.motor_torque(&v_app[..n], &mut tau[..n]);
+        faults::apply_to_torque(&self.cfg.faults, t, &mut tau[..n]);
+        let res_model = &self.cfg.residuals.model;
+        for i in 0..n {
+            tau_cmd[i] = res_model.joints[i].torque_per_volt() * v_cmd[i];
+        }
+        // 5. generalized momentum at (y, q̂̇), excluded sensors replaced by estimates
+        self.y_res[..n].copy_from_slice(&self.y[..n]);
+        for i in 0..n {
+            if self.excluded[i] {
+                self.y_res[i] = self.y_hat[i];
+            }
+        }
+        (st.t, st.bank_due, st.det, st.iso) = (t, false, false, false);
+        Ok(())
+    }
+
+    /// `step_begin` from the momentum terms on (computed into `self.momentum` for the
+    /// measurements of `step_measure`): the momentum residual, the bank residuals, the
+    /// decision, the record (or peaks) and the linear observer's update.
+    #[inline(always)]
+    pub(crate) fn step_decide<const N: usize>(&mut self, st: &mut StepState, rec: &mut Record) {
+        debug_assert_eq!(
+            N,
+            self.n(),
+            "the step is compiled for the model's joint count"
+        );
+        let n = N;
+        let h = self.cfg.dt;
+        let every = self.cfg.record_every;
+        let t = st.t;
+        let (v_cmd, v_app, r_l, locked) = (&st.v_cmd, &st.v_app, &st.r_l, &st.locked);
+        let res_model = &self.cfg.residuals.model;
+        if let Some(m) = &mut self.momentum {
+            let src = self.cfg.residuals.velocity_source;
+            let qd_src = velocity_from(src, &self.qd_hat, &self.nlo, n);
+            m.advance(res_model, qd_src, &st.tau_cmd[..n], h);
+        }
+        // bank residuals: observer j's output error on its slowly corrected joint j
+        let bank_period = self.bank_period();
+        let bank_due = !self.bank.is_empty() && self.step % bank_period as u64 == 0;
+        if bank_due {
+            for (kb, ob) in self.bank.iter().enumerate() {
+                self.r_bank[kb] = if self.excluded[kb] {
+                    0.0
+                } else {
+                    self.y[kb] - ob.x[kb]
+                };
+            }
+        }
+        // 6. decision
+        let fams: [Option<&[f64]>; FAMILIES] = [
+            Some(&r_l[..n]),
+            self.momentum.as_ref().map(|m| m.r.as_slice()),
+            self.nlo.as_ref().map(|_| self.innov.as_slice()),
+            if self.bank.is_empty() {
+                None
+            } else {
+                Some(self.r_bank.as_slice())
+            },
+        ];
+        let (y, x_res) = (&self.y_res, &mut self.res_data);
+        let mut mass = || {
+            crba(res_model, x_res, y);
+            let mut m = x_res.mass_matrix();
+            for i in 0..n {
+                m[(i, i)] += res_model.joints[i].armature();
+            }
+            Some(m)
+        };
+        let (det, iso) = self.decision.update(t, fams, &mut mass);
+        // record
+        if let Some(p) = &mut self.peaks {
+            p.update(t, &fams);
+        } else if self.step % every as u64 == 0 {
+            rec.t.push(t);
+            rec.q.extend_from_slice(&self.x[..n]);
+            rec.qd.extend_from_slice(&self.x[n..2 * n]);
+            rec.y.extend_from_slice(&self.y[..n]);
+            rec.q_hat.extend_from_slice(&self.y_hat.as_slice()[..n]);
+            rec.qd_hat.extend_from_slice(&self.qd_hat.as_slice()[..n]);
+            rec.v_cmd.extend_from_slice(&v_cmd[..n]);
+            rec.v_applied.extend_from_slice(&v_app[..n]);
+            rec.r_luenberger.extend_from_slice(&r_l[..n]);
+            if let Some(m) = &self.momentum {
+                rec.r_momentum.extend_from_slice(&m.r[..n]);
+            }
+            if let Some(nlo) = &self.nlo {
+                rec.r_innovation.extend_from_slice(&self.innov[..n]);
+                rec.qd_nonlinear.extend_from_slice(&nlo.x[n..2 * n]);
+            }
+            if !self.bank.is_empty() {
+                rec.r_bank.extend_from_slice(&self.r_bank[..n]);
+            }
+            let locked: [f64; N] = std::array::from_fn(|i| if locked[i] { 1.0 } else { 0.0 });
+            rec.locked.extend_from_slice(&locked);
+        }
+        // 7. observer updates with the clipped command and y held over the step
+        self.obs
+            .update::<N>(self.z.as_mut_slice(), &v_cmd[..n], &self.y);
+        (st.bank_due, st.det, st.iso) = (bank_due, det, iso);
+    }
+
+    /// The nonlinear observer and (when due) the bank, each one dynamics evaluation.
+    #[inline(always)]
+    fn step_observers(&mut self, st: &StepState) -> Result<(), SimError> {
+        self.step_nlo(st)?;
+        self.step_bank_from(st, 0)
+    }
+
+    /// The nonlinear observer's update.
+    #[inline(always)]
+    pub(crate) fn step_nlo(&mut self, st: &StepState) -> Result<(), SimError> {
+        let n = self.n();
+        if let Some(nlo) = &mut self.nlo {
+            nlo.update(
+                &self.cfg.residuals.model,
+                &mut self.res_data,
+                &st.tau_cmd[..n],
+                &self.y_res,
+                &self.brakes,
+                self.cfg.dt,
+            )
+            .map_err(|_| SimError::Singular(st.t))?;
+        }
+        Ok(())
+    }
+
+    /// The updates of bank observers `first..` when the bank is due.
+    #[inline(always)]
+    pub(crate) fn step_bank_from(&mut self, st: &StepState, first: usize) -> Result<(), SimError> {
+        if !st.bank_due {
+            return Ok(());
+        }
+        let n = self.n();
+        let hb = self.bank_step();
+        for ob in self.bank.iter_mut().skip(first) {
+            ob.update(
+                &self.cfg.residuals.model,
+                &mut self.res_data,
+                &st.tau_cmd[..n],
+                &self.y_res,
+                &self.brakes,
+                hb,
+            )
+            .map_err(|_| SimError::Singular(st.t))?;
+        }
+        Ok(())
+    }
+
+    /// The bank's integration step (s): it is updated every `bank_period` steps.
+    pub(crate) fn bank_step(&self) -> f64 {
+        self.cfg.dt * self.bank_period() as f64
+    }
+
+    /// The plant's RK4 step.
+    #[inline(always)]
+    pub(crate) fn step_plant<const N: usize>(&mut self, st: &StepState) -> Result<(), SimError> {
+        let (t, tau, locked) = (st.t, &st.tau, &st.locked);
+        // 8. plant
+        self.plant
+            .step_n::<N>(&mut self.x, head(tau), Some(head(locked)), self.cfg.dt)
+            .map_err(|_| SimError::Singular(t))?;
+        Ok(())
+    }
+
+    /// The step's end: locked joints at rest, the state checked, the clock advanced.
+    #[inline(always)]
+    pub(crate) fn step_end<const N: usize>(&mut self, st: &StepState) -> Result<(), SimError> {
+        let n = N;
+        let (t, locked) = (st.t, &st.locked);
+        let h = self.cfg.dt;
+        for i in 0..n {
+            if locked[i] {
+                self.x[n + i] = 0.0;
+            }
+        }
+        if self.x[..2 * n].iter().any(|v| !v.is_finite()) {
+            return Err(SimError::NonFinite(t));
+        }
+        self.step += 1;
+        self.t = self.step as f64 * h;
+        Ok(())
+    }
+
+    /// Steps between two bank updates.
+    pub(crate) fn bank_period(&self) -> usize {
+        self.cfg.residuals.bank.map_or(1, |b| b.2)
+    }
+}
