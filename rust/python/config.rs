@@ -1,0 +1,211 @@
+//! The configuration dict of a closed-loop simulation (`Simulation`, `run_batch`) to the
+//! core's `SimConfig`, and a run's `Record` to a dict of arrays.
+
+use super::convert::*;
+use crate::decision::{DecisionConfig, Family};
+use crate::faults::{Fault, FaultKind};
+use crate::model::Model;
+use crate::observer::LinearObserver;
+use crate::sim::{Controller, Record, ResidualConfig, Sensors, SimConfig, VelocitySource};
+use nalgebra::DVector;
+use numpy::{IntoPyArray, PyReadonlyArray1};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyAnyMethods, PyDict, PyDictMethods, PyList};
+
+pub(super) fn controller_from(d: &Bound<'_, PyDict>, n: usize) -> PyResult<Controller> {
+    let ctx = "controller";
+    Ok(Controller {
+        q_ref: get_vec(d, "q_ref", ctx, n)?,
+        v_e: get_vec(d, "v_e", ctx, n)?,
+        kp: get_mat(d, "kp", ctx, n, n)?,
+        kv: get_mat(d, "kv", ctx, n, n)?,
+        position_from_estimate: get_flags(d, "position_from_estimate", ctx, n)?,
+    })
+}
+
+pub(super) fn observer_from(d: &Bound<'_, PyDict>, n: usize) -> PyResult<LinearObserver> {
+    let ctx = "observer";
+    let obs = LinearObserver {
+        phi: get_mat_any(d, "phi", ctx)?,
+        gamma_v: get_mat_any(d, "gamma_v", ctx)?,
+        gamma_y: get_mat_any(d, "gamma_y", ctx)?,
+        c: get_mat_any(d, "c", ctx)?,
+        d: get_mat_any(d, "d", ctx)?,
+        q_e: DVector::from_vec(get_vec(d, "q_e", ctx, n)?),
+        v_e: DVector::from_vec(get_vec(d, "v_e", ctx, n)?),
+    };
+    obs.check(n).map_err(PyValueError::new_err)?;
+    Ok(obs)
+}
+
+pub(super) fn decision_from(d: &Bound<'_, PyDict>, n: usize) -> PyResult<DecisionConfig> {
+    let ctx = "decision";
+    let thr: Bound<'_, PyDict> = req(d, "thresholds", ctx)?
+        .cast_into()
+        .map_err(|_| PyValueError::new_err("decision.thresholds: expected a dict"))?;
+    let mut thresholds: [Option<Vec<f64>>; 4] = [None, None, None, None];
+    for (k, fam) in Family::ALL.iter().enumerate() {
+        if let Some(v) = thr.get_item(fam.name())? {
+            if !v.is_none() {
+                let a: PyReadonlyArray1<f64> = v.extract().map_err(|_| {
+                    PyValueError::new_err(format!(
+                        "decision.thresholds.{}: expected a float array",
+                        fam.name()
+                    ))
+                })?;
+                thresholds[k] = Some(vec_arg(
+                    &a,
+                    &format!("decision.thresholds.{}", fam.name()),
+                    n,
+                )?);
+            }
+        }
+    }
+    let f = |key: &str| -> PyResult<f64> {
+        req(d, key, ctx)?
+            .extract::<f64>()
+            .map_err(|_| PyValueError::new_err(format!("decision.{key}: expected a number")))
+    };
+    Ok(DecisionConfig {
+        thresholds,
+        hold: f("hold")?,
+        arm_time: f("arm_time")?,
+        isolation_window: f("isolation_window")?,
+        persistence: f("persistence")?,
+        jump_ratio: f("jump_ratio")?,
+        enabled: get_flags(d, "enabled", ctx, n)?,
+    })
+}
+
+pub(super) fn fault_from(item: &Bound<'_, PyAny>, k: usize) -> PyResult<Fault> {
+    let (kind, joint, onset, end, value): (String, usize, f64, f64, f64) =
+        item.extract().map_err(|_| {
+            PyValueError::new_err(format!(
+                "faults[{k}]: expected (kind, joint0, onset, end, value)"
+            ))
+        })?;
+    let kind = FaultKind::from_name(&kind, value).ok_or_else(|| {
+        PyValueError::new_err(format!("faults[{k}]: unknown fault kind `{kind}`"))
+    })?;
+    if !value.is_finite() {
+        return Err(PyValueError::new_err(format!(
+            "faults[{k}]: value is not finite"
+        )));
+    }
+    Ok(Fault {
+        kind,
+        joint,
+        onset,
+        end,
+    })
+}
+
+pub(super) fn config_from(
+    robot: &Model,
+    d: &Bound<'_, PyDict>,
+    residual_model: Model,
+) -> PyResult<SimConfig> {
+    let n = robot.n();
+    let ctx = "config";
+    let sensors: Bound<'_, PyDict> = req(d, "sensors", ctx)?
+        .cast_into()
+        .map_err(|_| PyValueError::new_err("sensors: expected a dict"))?;
+    let residuals: Bound<'_, PyDict> = req(d, "residuals", ctx)?
+        .cast_into()
+        .map_err(|_| PyValueError::new_err("residuals: expected a dict"))?;
+    let opt_vec = |key: &str| -> PyResult<Option<Vec<f64>>> {
+        match residuals.get_item(key)? {
+            Some(v) if !v.is_none() => {
+                let a: PyReadonlyArray1<f64> = v.extract().map_err(|_| {
+                    PyValueError::new_err(format!("residuals.{key}: expected a float array"))
+                })?;
+                Ok(Some(vec_arg(&a, &format!("residuals.{key}"), n)?))
+            }
+            _ => Ok(None),
+        }
+    };
+    let velocity_source = match residuals.get_item("velocity_source")?.map(|v| v.extract::<String>()).transpose()?.as_deref() {
+        None | Some("nonlinear_observer") => VelocitySource::NonlinearObserver,
+        Some("linear_observer") => VelocitySource::LinearObserver,
+        Some(other) => return Err(PyValueError::new_err(format!("residuals.velocity_source: `{other}` is not one of nonlinear_observer, linear_observer"))),
+    };
+    let bank = match residuals.get_item("bank")? {
+        Some(v) if !v.is_none() => Some(v.extract::<(f64, f64, usize)>().map_err(|_| {
+            PyValueError::new_err(
+                "residuals.bank: expected (bandwidth, slow_bandwidth, period_steps)",
+            )
+        })?),
+        _ => None,
+    };
+    let faults_list: Bound<'_, PyList> = req(d, "faults", ctx)?
+        .cast_into()
+        .map_err(|_| PyValueError::new_err("faults: expected a list"))?;
+    let faults = faults_list
+        .iter()
+        .enumerate()
+        .map(|(k, it)| fault_from(&it, k))
+        .collect::<PyResult<Vec<_>>>()?;
+    let ctrl: Bound<'_, PyDict> = req(d, "controller", ctx)?
+        .cast_into()
+        .map_err(|_| PyValueError::new_err("controller: expected a dict"))?;
+    let obs: Bound<'_, PyDict> = req(d, "observer", ctx)?
+        .cast_into()
+        .map_err(|_| PyValueError::new_err("observer: expected a dict"))?;
+    let dec: Bound<'_, PyDict> = req(d, "decision", ctx)?
+        .cast_into()
+        .map_err(|_| PyValueError::new_err("decision: expected a dict"))?;
+    Ok(SimConfig {
+        dt: req(d, "dt", ctx)?.extract()?,
+        controller: controller_from(&ctrl, n)?,
+        observer: observer_from(&obs, n)?,
+        sensors: Sensors {
+            noise_std: get_vec(&sensors, "noise_std", "sensors", n)?,
+            resolution: get_vec(&sensors, "resolution", "sensors", n)?,
+            seed: req(&sensors, "seed", "sensors")?.extract()?,
+        },
+        faults,
+        residuals: ResidualConfig {
+            model: residual_model,
+            nonlinear_observer: opt_vec("nonlinear_observer")?,
+            momentum_gain: opt_vec("momentum_gain")?,
+            velocity_source,
+            bank,
+        },
+        decision: decision_from(&dec, n)?,
+        record_every: req(d, "record_every", ctx)?.extract()?,
+    })
+}
+
+pub(super) fn record_to_py<'py>(
+    py: Python<'py>,
+    rec: Record,
+    n: usize,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let steps = rec.t.len();
+    d.set_item("t", rec.t.into_pyarray(py))?;
+    let fields: [(&str, Vec<f64>); 13] = [
+        ("q", rec.q),
+        ("qd", rec.qd),
+        ("y", rec.y),
+        ("q_hat", rec.q_hat),
+        ("qd_hat", rec.qd_hat),
+        ("v_cmd", rec.v_cmd),
+        ("v_applied", rec.v_applied),
+        ("r_luenberger", rec.r_luenberger),
+        ("r_momentum", rec.r_momentum),
+        ("r_innovation", rec.r_innovation),
+        ("r_bank", rec.r_bank),
+        ("qd_nonlinear", rec.qd_nonlinear),
+        ("locked", rec.locked),
+    ];
+    for (name, v) in fields {
+        if v.is_empty() {
+            d.set_item(name, py.None())?;
+        } else {
+            d.set_item(name, rows_to_py(py, steps, n, v))?;
+        }
+    }
+    Ok(d)
+}

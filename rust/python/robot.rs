@@ -1,0 +1,274 @@
+//! `Robot`: the compiled robot model with the dynamics algorithms.
+
+use super::convert::*;
+use super::errors::*;
+use crate::dynamics::{self, Data};
+use crate::kinematics;
+use crate::model::{self, Model};
+use crate::plant::Plant;
+use numpy::ndarray::{Array1, Array2, Array3};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDictMethods;
+
+/// Compiled robot model: geometry, inertias and motors, with the dynamics algorithms.
+#[pyclass(name = "Robot", module = "faultarm._core", frozen)]
+pub struct PyRobot {
+    pub(crate) model: Model,
+}
+
+impl PyRobot {
+    fn q(&self, a: &PyReadonlyArray1<'_, f64>, name: &str) -> PyResult<Vec<f64>> {
+        vec_arg(a, name, self.model.n())
+    }
+}
+
+#[pymethods]
+impl PyRobot {
+    /// Parse a TOML robot description; `source` names it in error messages.
+    #[staticmethod]
+    fn from_toml(text: &str, source: &str) -> PyResult<Self> {
+        Ok(PyRobot {
+            model: Model::from_toml_str(text, source)?,
+        })
+    }
+
+    /// Parse the same structure as JSON (how dicts arrive from Python).
+    #[staticmethod]
+    fn from_json(text: &str, source: &str) -> PyResult<Self> {
+        Ok(PyRobot {
+            model: Model::from_json_str(text, source)?,
+        })
+    }
+
+    /// TOML text of an embedded robot, or None.
+    #[staticmethod]
+    fn embedded(name: &str) -> Option<&'static str> {
+        model::embedded(name)
+    }
+
+    fn to_toml(&self) -> String {
+        self.model.to_toml_string()
+    }
+
+    fn to_json(&self) -> String {
+        self.model.to_json_string()
+    }
+
+    #[getter]
+    fn name(&self) -> String {
+        self.model.spec.name.clone()
+    }
+
+    #[getter]
+    fn n(&self) -> usize {
+        self.model.n()
+    }
+
+    /// Motor and limit parameters as arrays (n,): a dict of name -> array.
+    fn parameters<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+        let d = pyo3::types::PyDict::new(py);
+        let j = &self.model.joints;
+        let col =
+            |f: &dyn Fn(&model::Joint) -> f64| Array1::from_iter(j.iter().map(f)).into_pyarray(py);
+        d.set_item("lower_limit", col(&|x| x.limits[0]))?;
+        d.set_item("upper_limit", col(&|x| x.limits[1]))?;
+        d.set_item("rotor_inertia", col(&|x| x.rotor_inertia))?;
+        d.set_item("viscous_friction", col(&|x| x.viscous_friction))?;
+        d.set_item("gear_ratio", col(&|x| x.gear_ratio))?;
+        d.set_item("torque_constant", col(&|x| x.torque_constant))?;
+        d.set_item("amplifier_gain", col(&|x| x.amplifier_gain))?;
+        d.set_item("voltage_limit", col(&|x| x.voltage_limit))?;
+        d.set_item("armature", col(&|x| x.armature()))?;
+        d.set_item("damping", col(&|x| x.damping()))?;
+        d.set_item("torque_per_volt", col(&|x| x.torque_per_volt()))?;
+        let g = self.model.gravity;
+        d.set_item(
+            "gravity",
+            Array1::from_vec(vec![g[0], g[1], g[2]]).into_pyarray(py),
+        )?;
+        Ok(d)
+    }
+
+    fn fk<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let q = self.q(&q, "q")?;
+        let t = kinematics::forward_kinematics(&self.model, &q);
+        Ok(Array2::from_shape_fn((4, 4), |(i, j)| t[(i, j)]).into_pyarray(py))
+    }
+
+    fn frames<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        let q = self.q(&q, "q")?;
+        let (rw, pw) = kinematics::world_frames(&self.model, &q);
+        let out = Array3::from_shape_fn((self.n(), 4, 4), |(k, i, j)| {
+            kinematics::homogeneous(&rw[k], &pw[k])[(i, j)]
+        });
+        Ok(out.into_pyarray(py))
+    }
+
+    fn jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let q = self.q(&q, "q")?;
+        Ok(dmatrix_to_py(py, &kinematics::jacobian(&self.model, &q)))
+    }
+
+    fn mass_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let q = self.q(&q, "q")?;
+        let mut d = Data::new(&self.model);
+        dynamics::crba(&self.model, &mut d, &q);
+        Ok(dmatrix_to_py(py, &d.mass_matrix()))
+    }
+
+    fn mass_matrix_derivatives<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        let q = self.q(&q, "q")?;
+        let dh = dynamics::mass_matrix_derivatives(&self.model, &q);
+        let n = self.n();
+        Ok(Array3::from_shape_fn((n, n, n), |(k, i, j)| dh[k][(i, j)]).into_pyarray(py))
+    }
+
+    fn coriolis_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray1<'py, f64>,
+        qd: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let (q, qd) = (self.q(&q, "q")?, self.q(&qd, "qd")?);
+        Ok(dmatrix_to_py(
+            py,
+            &dynamics::coriolis_matrix(&self.model, &q, &qd),
+        ))
+    }
+
+    fn coriolis_transpose_qd<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray1<'py, f64>,
+        qd: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let (q, qd) = (self.q(&q, "q")?, self.q(&qd, "qd")?);
+        Ok(dynamics::coriolis_transpose_qd(&self.model, &q, &qd)
+            .as_slice()
+            .to_vec()
+            .into_pyarray(py))
+    }
+
+    fn gravity<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let q = self.q(&q, "q")?;
+        let mut d = Data::new(&self.model);
+        let z = vec![0.0; self.n()];
+        dynamics::rnea(&self.model, &mut d, &q, &z, &z, 1.0);
+        Ok(d.torque().as_slice().to_vec().into_pyarray(py))
+    }
+
+    fn gravity_jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let q = self.q(&q, "q")?;
+        Ok(dmatrix_to_py(
+            py,
+            &dynamics::gravity_jacobian(&self.model, &q),
+        ))
+    }
+
+    fn inverse_dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray1<'py, f64>,
+        qd: PyReadonlyArray1<'py, f64>,
+        qdd: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let (q, qd, qdd) = (self.q(&q, "q")?, self.q(&qd, "qd")?, self.q(&qdd, "qdd")?);
+        let mut d = Data::new(&self.model);
+        dynamics::rnea(&self.model, &mut d, &q, &qd, &qdd, 1.0);
+        Ok(d.torque().as_slice().to_vec().into_pyarray(py))
+    }
+
+    #[pyo3(signature = (q, qd, v, locked=None))]
+    fn forward_dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray1<'py, f64>,
+        qd: PyReadonlyArray1<'py, f64>,
+        v: PyReadonlyArray1<'py, f64>,
+        locked: Option<Vec<bool>>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let (q, qd, v) = (self.q(&q, "q")?, self.q(&qd, "qd")?, self.q(&v, "v")?);
+        if let Some(l) = &locked {
+            if l.len() != self.n() {
+                return Err(PyValueError::new_err(format!(
+                    "locked: expected {} flags, got {}",
+                    self.n(),
+                    l.len()
+                )));
+            }
+        }
+        let torque: Vec<f64> = self
+            .model
+            .joints
+            .iter()
+            .zip(&v)
+            .map(|(j, vi)| j.torque_per_volt() * vi)
+            .collect();
+        let mut d = Data::new(&self.model);
+        let mut qdd = vec![0.0; self.n()];
+        dynamics::forward_dynamics(
+            &self.model,
+            &mut d,
+            &q,
+            &qd,
+            &torque,
+            locked.as_deref(),
+            &mut qdd,
+        )
+        .map_err(|_| SimulationError::new_err("mass matrix is not positive definite"))?;
+        Ok(qdd.into_pyarray(py))
+    }
+
+    /// Open-loop RK4 simulation; `voltages` (steps, n). Returns states (steps + 1, 2n).
+    fn simulate_open_loop<'py>(
+        &self,
+        py: Python<'py>,
+        x0: PyReadonlyArray1<'py, f64>,
+        voltages: PyReadonlyArray2<'py, f64>,
+        dt: f64,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let n = self.n();
+        let x0 = vec_arg(&x0, "x0", 2 * n)?;
+        let (steps, v) = mat_arg(&voltages, "voltages", None, n)?;
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(PyValueError::new_err(format!(
+                "dt: must be a positive finite step size (s), got {dt}"
+            )));
+        }
+        let model = self.model.clone();
+        let states = py
+            .detach(move || Plant::new(model).simulate_open_loop(&x0, &v, dt))
+            .map_err(|_| SimulationError::new_err("mass matrix is not positive definite"))?;
+        Ok(rows_to_py(py, steps + 1, 2 * n, states))
+    }
+}
