@@ -61,17 +61,17 @@ macro_rules! with_n {
 macro_rules! multiversion {
     ($(#[$m:meta])* $vis:vis fn $name:ident<const $N:ident>($($p:ident: $t:ty),* $(,)?) -> $ret:ty => $kernel:ident $body:block) => {
         #[inline(always)]
-        #[allow(clippy::too_many_arguments, clippy::unused_unit)]
+        #[allow(clippy::too_many_arguments, clippy::type_complexity, clippy::unused_unit)]
         pub(crate) fn $kernel<const $N: usize>($($p: $t),*) -> $ret $body
 
         $(#[$m])*
         #[inline(always)]
-        #[allow(clippy::too_many_arguments, clippy::unused_unit)]
+        #[allow(clippy::too_many_arguments, clippy::type_complexity, clippy::unused_unit)]
         $vis fn $name<const $N: usize>($($p: $t),*) -> $ret {
             #[cfg(target_arch = "x86_64")]
             {
                 #[target_feature(enable = "avx2,fma")]
-                #[allow(clippy::too_many_arguments, clippy::unused_unit)]
+                #[allow(clippy::too_many_arguments, clippy::type_complexity, clippy::unused_unit)]
                 unsafe fn fast<const $N: usize>($($p: $t),*) -> $ret {
                     $kernel::<$N>($($p),*)
                 }

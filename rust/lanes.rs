@@ -103,6 +103,7 @@ const SIN_COS_REDUCED_MAX: f64 = 1e5;
 /// value for |x| ≤ 1e5 (tested against the C library); beyond, and for ±∞, the C library's
 /// result (lane by lane); NaN for NaN.
 #[inline(always)]
+#[allow(clippy::excessive_precision)] // fdlibm's constants, as it publishes them
 pub fn sin_cos<T: Real>(x: T) -> (T, T) {
     const INV_PIO2: f64 = std::f64::consts::FRAC_2_PI; // fdlibm's invpio2, the same double
     const PIO2_1: f64 = 1.57079632673412561417e+00; // first 33 bits of π/2

@@ -323,7 +323,7 @@ mod tests {
         let mut spec = paper5.spec.clone();
         spec.joints[2].link.mass *= 1.0 + 0.05 * lane as f64;
         let res_model = off_axis(spec, general[1]);
-        let q0 = vec![0.3, -0.2, 0.7, 0.1, -0.4];
+        let q0 = [0.3, -0.2, 0.7, 0.1, -0.4];
         let cfg = SimConfig {
             dt: 1e-3,
             controller: Controller {

@@ -94,6 +94,7 @@ fn push(node: Node) -> Sym {
     })
 }
 
+#[allow(clippy::redundant_guards)] // `z == 0.0` also takes −0.0, spelled out alike in every arm
 fn bin(op: Op, a: Sym, b: Sym) -> Sym {
     use Sym::C;
     match (op, a, b) {

@@ -22,6 +22,7 @@ fn within<T: Real>(x: &[T], max: f64) -> bool {
 /// The sines and cosines in `data` and the velocities `qd` as the structure's arrays, when
 /// `N` is its joint count, the rotations are finite and no velocity is beyond `VELOCITY_MAX`.
 #[inline(always)]
+#[allow(clippy::type_complexity)]
 fn inputs<'a, T: Real, const N: usize>(
     data: &Data<T>,
     qd: &'a [T; N],
