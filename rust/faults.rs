@@ -201,4 +201,126 @@ mod tests {
         }
         assert!(FaultKind::from_name("sensor_offst", 0.0).is_none());
     }
+
+    fn on(kind: FaultKind, joint: usize) -> Fault {
+        Fault {
+            kind,
+            joint,
+            onset: 1.0,
+            end: 2.0,
+        }
+    }
+
+    #[test]
+    fn a_fault_is_active_on_its_half_open_interval() {
+        let f = on(FaultKind::SensorOffset(0.1), 0);
+        assert!(!f.active(0.999_999));
+        assert!(f.active(1.0), "onset included");
+        assert!(f.active(1.999_999));
+        assert!(!f.active(2.0), "end excluded");
+    }
+
+    #[test]
+    fn amplifier_faults_replace_or_scale_the_voltage_of_their_joint_only() {
+        let faults = [
+            on(FaultKind::AmplifierSaturation(24.0), 0),
+            on(FaultKind::ActuatorEffectiveness(0.25), 1),
+            on(FaultKind::ActuatorTorque(5.0), 2),
+        ];
+        let mut v = [3.0, 4.0, 5.0];
+        apply_to_voltage(&faults, 0.5, &mut v);
+        assert_eq!(v, [3.0, 4.0, 5.0], "before the onset");
+        apply_to_voltage(&faults, 1.5, &mut v);
+        assert_eq!(
+            v,
+            [24.0, 1.0, 5.0],
+            "a torque fault leaves the voltage alone"
+        );
+        let mut v = [3.0, 4.0, 5.0];
+        apply_to_voltage(&faults, 2.0, &mut v);
+        assert_eq!(v, [3.0, 4.0, 5.0], "after the end");
+    }
+
+    #[test]
+    fn torque_faults_add_to_their_joint_while_active() {
+        let faults = [
+            on(FaultKind::ActuatorTorque(5.0), 1),
+            on(FaultKind::ActuatorTorque(-1.0), 1),
+            on(FaultKind::AmplifierSaturation(24.0), 0),
+        ];
+        let mut tau = [1.0, 2.0];
+        apply_to_torque(&faults, 1.5, &mut tau);
+        assert_eq!(
+            tau,
+            [1.0, 6.0],
+            "two faults on one joint add up; no voltage fault here"
+        );
+        let mut tau = [1.0, 2.0];
+        apply_to_torque(&faults, 0.0, &mut tau);
+        assert_eq!(tau, [1.0, 2.0]);
+    }
+
+    #[test]
+    fn offset_and_drift_shift_the_measurement() {
+        let faults = [
+            on(FaultKind::SensorOffset(0.1), 0),
+            on(FaultKind::SensorDrift(0.5), 1),
+        ];
+        let mut stuck = [None, None];
+        let mut y = [1.0, 1.0];
+        apply_to_measurement(&faults, 1.5, &mut y, &mut stuck);
+        assert_eq!(y, [1.1, 1.25], "drift ρ (t − onset)");
+        let mut y = [1.0, 1.0];
+        apply_to_measurement(&faults, 2.5, &mut y, &mut stuck);
+        assert_eq!(y, [1.0, 1.0], "after the end");
+    }
+
+    #[test]
+    fn a_stuck_sensor_holds_its_first_faulty_sample_and_releases_after_the_end() {
+        let faults = [on(FaultKind::SensorStuck, 1)];
+        let mut stuck = [None];
+        let mut read = |t: f64, q: f64| {
+            let mut y = [q, q];
+            apply_to_measurement(&faults, t, &mut y, &mut stuck);
+            y
+        };
+        assert_eq!(
+            read(0.9, 0.3),
+            [0.3, 0.3],
+            "before the onset the sensor follows"
+        );
+        assert_eq!(read(1.0, 0.4), [0.4, 0.4], "the first faulty sample");
+        assert_eq!(read(1.5, 0.7), [0.7, 0.4], "held, joint 0 unaffected");
+        assert_eq!(read(1.9, -2.0), [-2.0, 0.4]);
+        assert_eq!(read(2.0, 0.8), [0.8, 0.8], "released at the end");
+        // a second fault interval holds its own first sample, not the old one
+        let faults = [Fault {
+            onset: 2.5,
+            end: 3.0,
+            ..faults[0]
+        }];
+        let mut y = [0.0, 0.9];
+        apply_to_measurement(&faults, 2.5, &mut y, &mut stuck);
+        assert_eq!(y, [0.0, 0.9]);
+    }
+
+    #[test]
+    fn a_jam_locks_its_joint_while_active_and_keeps_other_locks() {
+        let faults = [
+            on(FaultKind::JointLocked, 2),
+            on(FaultKind::ActuatorTorque(1.0), 0),
+        ];
+        let mut locked = [false, true, false];
+        jammed(&faults, 0.5, &mut locked);
+        assert_eq!(locked, [false, true, false]);
+        jammed(&faults, 1.0, &mut locked);
+        assert_eq!(
+            locked,
+            [false, true, true],
+            "or-ed with the brake on joint 1"
+        );
+        let mut locked = [false; 3];
+        jammed(&faults, 2.0, &mut locked);
+        assert_eq!(locked, [false; 3]);
+    }
 }

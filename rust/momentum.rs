@@ -76,3 +76,75 @@ impl MomentumResidual {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::PAPER5_TOML;
+    use crate::plant::Plant;
+
+    /// The residual of a run of paper5 from a moving state, the plant driven by `torque` plus
+    /// a constant `fault` torque on joint `j`, the residual told `torque` only; with the true
+    /// velocities. Returns (t, r) every `every` steps.
+    fn residual_run(fault: f64, j: usize, gain: f64, t_end: f64) -> Vec<(f64, Vec<f64>)> {
+        let model = Model::from_toml_str(PAPER5_TOML, "paper5").unwrap();
+        let n = model.n();
+        let mut plant = Plant::new(model.clone());
+        let mut data = Data::new(&model);
+        let mut res = MomentumResidual::new(vec![gain; n]);
+        let h = 1e-4;
+        let mut x = vec![0.3, -0.2, 0.7, 0.1, -0.4, 0.5, -0.3, 0.2, 0.4, -0.6];
+        let torque = [0.5, 20.0, 5.0, 0.1, -0.2];
+        let mut applied = torque;
+        applied[j] += fault;
+        let mut out = Vec::new();
+        let steps = (t_end / h).round() as usize;
+        for k in 0..=steps {
+            let (q, qd) = x.split_at(n);
+            res.compute_terms(&model, &mut data, q, qd);
+            res.advance(&model, qd, &torque, h);
+            if k % 50 == 0 {
+                out.push((k as f64 * h, res.r.clone()));
+            }
+            plant.step(&mut x, &applied, None, h).unwrap();
+        }
+        out
+    }
+
+    /// ṙ = K_O (τ_f − r): under a constant fault torque from t = 0 the residual of its joint
+    /// follows τ_f (1 − e^(−K t)), the other channels stay near zero (decoupled), whatever the
+    /// arm's motion.
+    #[test]
+    fn a_constant_fault_torque_is_followed_at_the_observer_gain() {
+        let (tau_f, j, k) = (2.0, 1, 50.0);
+        let run = residual_run(tau_f, j, k, 0.1);
+        let mut checked = 0;
+        for (t, r) in &run {
+            let expected = tau_f * (1.0 - (-k * t).exp());
+            assert!(
+                (r[j] - expected).abs() < 0.02 * tau_f,
+                "t {t}: r {} vs {expected}",
+                r[j]
+            );
+            for (i, ri) in r.iter().enumerate().filter(|(i, _)| *i != j) {
+                assert!(ri.abs() < 0.02 * tau_f, "t {t}: channel {i} {ri}");
+            }
+            checked += 1;
+        }
+        assert!(checked > 10);
+        // at t = 0.1 s = 5 time constants the residual is within 1 % of the fault
+        let (_, r_end) = run.last().unwrap();
+        assert!((r_end[j] / tau_f - 1.0).abs() < 0.01, "{}", r_end[j]);
+    }
+
+    #[test]
+    fn without_a_fault_the_residual_stays_at_zero() {
+        let run = residual_run(0.0, 1, 50.0, 0.1);
+        let worst = run
+            .iter()
+            .flat_map(|(_, r)| r.iter())
+            .fold(0.0f64, |a, b| a.max(b.abs()));
+        // discretization only (the plant's RK4 against the residual's rectangle rule)
+        assert!(worst < 2e-3, "{worst}");
+    }
+}

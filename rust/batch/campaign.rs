@@ -128,3 +128,130 @@ pub fn run_batch(jobs: &[Job], threads: usize) -> Vec<Result<Summary, SimError>>
         }
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::decision::{DecisionConfig, Family};
+    use crate::faults::{Fault, FaultKind};
+    use crate::model::PAPER5_TOML;
+    use crate::observer::LinearObserver;
+    use crate::sim::{Controller, ResidualConfig, Sensors, VelocitySource};
+    use nalgebra::{DMatrix, DVector};
+
+    /// A short run of paper5 holding a pose, with a torque fault of 3 N m on joint 1 at 0.05 s
+    /// and the momentum residual and nonlinear observer on.
+    fn job() -> Job {
+        let model = Model::from_toml_str(PAPER5_TOML, "paper5").unwrap();
+        let n = 5;
+        let q0 = [0.3, -0.2, 0.7, 0.1, -0.4];
+        let cfg = SimConfig {
+            dt: 1e-3,
+            controller: Controller {
+                q_ref: q0.to_vec(),
+                v_e: vec![0.0; n],
+                kp: DMatrix::identity(n, n) * 50.0,
+                kv: DMatrix::zeros(n, n),
+                position_from_estimate: vec![false; n],
+            },
+            observer: LinearObserver {
+                phi: DMatrix::identity(n, n) * 0.9,
+                gamma_v: DMatrix::zeros(n, n),
+                gamma_y: DMatrix::identity(n, n) * 0.1,
+                c: DMatrix::identity(n, n),
+                d: DMatrix::identity(n, n) * 0.01,
+                q_e: DVector::zeros(n),
+                v_e: DVector::zeros(n),
+            },
+            sensors: Sensors {
+                noise_std: vec![1e-4; n],
+                resolution: vec![0.0; n],
+                seed: 3,
+            },
+            faults: vec![Fault {
+                kind: FaultKind::ActuatorTorque(3.0),
+                joint: 1,
+                onset: 0.05,
+                end: f64::INFINITY,
+            }],
+            residuals: ResidualConfig {
+                model: model.clone(),
+                nonlinear_observer: Some(vec![30.0; n]),
+                momentum_gain: Some(vec![20.0; n]),
+                velocity_source: VelocitySource::LinearObserver,
+                bank: None,
+            },
+            decision: DecisionConfig {
+                thresholds: [
+                    Some(vec![0.01; n]),
+                    Some(vec![0.5; n]),
+                    Some(vec![0.01; n]),
+                    None,
+                ],
+                hold: 0.0,
+                arm_time: 0.01,
+                isolation_window: 0.01,
+                persistence: 0.01,
+                jump_ratio: 4.0,
+                enabled: vec![true; n],
+            },
+            record_every: 1,
+        };
+        let x0: Vec<f64> = q0.iter().cloned().chain([0.0; 5]).collect();
+        Job {
+            model,
+            cfg,
+            x0,
+            z0: vec![0.0; n],
+            t_end: 0.1,
+            split: 0.05,
+            watch_from: 0.01,
+        }
+    }
+
+    /// max |r| per channel of a recorded series (rows of n) over the samples with t in [a, b).
+    fn peak(t: &[f64], r: &[f64], n: usize, a: f64, b: f64) -> Vec<f64> {
+        let mut p = vec![0.0f64; n];
+        for (k, &tk) in t.iter().enumerate().filter(|(_, &tk)| tk >= a && tk < b) {
+            let _ = tk;
+            for c in 0..n {
+                p[c] = p[c].max(r[k * n + c].abs());
+            }
+        }
+        p
+    }
+
+    /// A campaign's summary keeps of a run what its full record shows: the events, and the
+    /// peaks of each residual family over [watch_from, split) and [split, t_end), exactly.
+    #[test]
+    fn the_summary_is_the_reduction_of_the_record_split_at_the_onset() {
+        let job = job();
+        let summary = run_job(&job).unwrap();
+        let mut sim =
+            Simulation::new(job.model.clone(), job.cfg.clone(), &job.x0, &job.z0).unwrap();
+        let (rec, _) = sim.run(job.t_end, false, false).unwrap();
+        let n = 5;
+        let families = [
+            (Family::Luenberger, &rec.r_luenberger),
+            (Family::Momentum, &rec.r_momentum),
+            (Family::Innovation, &rec.r_innovation),
+        ];
+        for (fam, r) in families {
+            let f = fam as usize;
+            let before = peak(&rec.t, r, n, job.watch_from, job.split);
+            let after = peak(&rec.t, r, n, job.split, f64::INFINITY);
+            assert_eq!(summary.peak_before[f], before, "{fam:?} before");
+            assert_eq!(summary.peak_after[f], after, "{fam:?} after");
+        }
+        // the bank is off: no channels; the events are the recorded run's
+        assert!(summary.peak_before[Family::Bank as usize].is_empty());
+        assert_eq!(summary.detection, sim.decision.detection);
+        assert_eq!(summary.isolation, sim.decision.isolation);
+        assert_eq!(summary.crossings, sim.decision.crossings.len());
+        assert!((summary.t_end - job.t_end).abs() < 1e-9);
+        // the split separates two different stretches (the comparison is not of equal sides)
+        let m = Family::Momentum as usize;
+        assert_ne!(summary.peak_before[m], summary.peak_after[m]);
+        assert!(summary.peak_after[m].iter().any(|&p| p > 0.0));
+    }
+}
