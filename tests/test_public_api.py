@@ -53,3 +53,23 @@ def test_import_faultarm_stays_light():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]", out.stdout
+
+
+def test_readme_python_example_runs_as_written(tmp_path, monkeypatch):
+    import re
+    import warnings
+    from pathlib import Path
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    readme = (Path(__file__).parents[1] / "README.md").read_text()
+    code = re.findall(r"```python\n(.*?)```", readme, re.S)[0]
+    monkeypatch.chdir(tmp_path)
+    ns: dict = {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DeprecationWarning)
+        exec(compile(code, "README.md", "exec"), ns)
+    # what the example prints: the saturation of joint 3 found and isolated, then accommodated
+    assert ns["res"].isolation.joint == 3 and ns["res"].isolation.kind == "actuator"
+    assert ns["out"].locked.keys() == {3}
