@@ -74,7 +74,7 @@ def core_functions(profile: str) -> dict[str, int]:
     ).stdout
     counts: dict[str, int] = {}
     for line in text.splitlines():
-        m = re.match(r"\s*([\d,]+)\s+\([^)]*\)\s+\S*?:(\S+?)\s+\[.*/_core\.abi3\.so\]", line)
+        m = re.match(r"\s*([\d,]+)\s+\([^)]*\)\s+[^:\s]*:(.+?)\s+\[.*/_core\.abi3\.so\]", line)
         if m:
             name = m.group(2)
             counts[name] = counts.get(name, 0) + int(m.group(1).replace(",", ""))
