@@ -11,7 +11,12 @@ import csv
 import io
 import json
 import math
+import os
 import re
+import signal
+import subprocess
+import sys
+import time
 import tomllib
 from html.parser import HTMLParser
 from pathlib import Path
@@ -67,6 +72,10 @@ def same_png(a: Path, fig, tmp_path: Path) -> bool:
 
 
 # ------------------------------------------------------------------------------ --help
+FORCE_HELP = (
+    "--force Replace an existing non-empty --out folder (only once the new results are complete)."
+)
+
 #: per command: the start of its description and every option (and argument) it must list
 HELP = {
     (): (
@@ -76,18 +85,24 @@ HELP = {
     ),
     ("paper",): (
         "Run the whole paper on the embedded robot paper5",
-        {"--out", "--seed", "--help"},
-        ["[default: faultarm-out]", "Seed of the sensor noise. [default: 0]"],
+        {"--out", "--force", "--seed", "--help"},
+        ["[default: faultarm-out]", "Seed of the sensor noise. [default: 0]", FORCE_HELP],
     ),
     ("simulate",): (
         "Run the scenario in SCENARIO_FILE",
-        {"--out", "--help"},
-        ["SCENARIO_FILE", "results.npz and events.json"],
+        {"--out", "--force", "--help"},
+        ["SCENARIO_FILE", "results.npz and events.json", FORCE_HELP],
     ),
     ("campaign",): (
         "Run the Monte Carlo FDI campaign in SPEC_FILE",
-        {"--workers", "--dask", "--out", "--help"},
-        ["SPEC_FILE", "--workers INTEGER RANGE", "--dask ADDRESS", "[default: campaign-out]"],
+        {"--workers", "--dask", "--out", "--force", "--help"},
+        [
+            "SPEC_FILE",
+            "--workers INTEGER RANGE",
+            "--dask ADDRESS",
+            "[default: campaign-out]",
+            FORCE_HELP,
+        ],
     ),
     ("ik",): (
         "Inverse kinematics of the end-effector point X Y Z",
@@ -756,3 +771,347 @@ def test_campaign_joint_out_of_range_names_file_and_key(tmp_path):
     assert r.exit_code == 2 and len(nonblank(r.output)) == 1
     assert not (tmp_path / "out").exists()
     assert str(spec) in r.output and "joints" in r.output, r.output
+
+
+# ------------------------------------------------------------------------------ hostile input
+SHORT = EXAMPLE.read_text().replace("t_end_s = 5.0", "t_end_s = 0.2", 1)
+SHORT_FILES = ["events.json", "momentum.png", "residuals.png", "results.npz", "trajectories.png"]
+
+
+@pytest.fixture
+def short(tmp_path):
+    """A 0.2 s run of the example scenario (the fault after the horizon), in its own folder."""
+    d = tmp_path / "work"
+    d.mkdir()
+    f = d / "short.toml"
+    f.write_text(SHORT)
+    return f
+
+
+def listing(folder: Path) -> list[str]:
+    """Every entry of ``folder``, hidden ones (a temporary folder) included."""
+    return sorted(p.name for p in folder.iterdir())
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ("paper", "--out", ""),
+        ("simulate", "{short}", "--out", ""),
+        ("campaign", "{spec}", "--out", ""),
+        ("robot", "show", "paper5", "--out", ""),
+        ("fmeca", "--out", ""),
+        ("simulate", "{short}", "--out", " "),
+    ],
+    ids=["paper", "simulate", "campaign", "robot show", "fmeca", "blank"],
+)
+def test_an_empty_out_path_is_refused_and_nothing_is_written(tmp_path, short, args):
+    spec = tmp_path / "tiny.toml"
+    spec.write_text(TINY_CAMPAIGN)
+    cwd = tmp_path / "cwd"
+    cwd.mkdir()
+    args = [a.format(short=short, spec=spec) for a in args]
+    with CliRunner().isolated_filesystem(temp_dir=cwd) as here:
+        r = CliRunner().invoke(main, args, env={"COLUMNS": "400"})
+        assert listing(Path(here)) == []  # not the working folder either
+    assert r.exit_code == 2, r.output
+    assert nonblank(r.output) == [
+        "error: Invalid value for '--out': an empty path; give a folder or file name "
+        f"(see main {' '.join(a for a in args[:2] if a in ('paper', 'simulate', 'campaign', 'robot', 'show', 'fmeca'))} --help)"
+    ]
+
+
+def test_a_non_empty_out_folder_is_refused_before_the_run(short):
+    out = short.parent / "out"
+    out.mkdir()
+    (out / "old.txt").write_text("a previous result")
+    (out / "sub").mkdir()
+    r = run("simulate", short, "--out", out)
+    assert r.exit_code == 2, r.output
+    assert nonblank(r.output) == [
+        f"error: {out}: the output folder is not empty (2 entries: old.txt, sub); "
+        "give --force to replace it"
+    ]  # refused before the run: nothing of it printed
+    assert (
+        listing(out) == ["old.txt", "sub"] and (out / "old.txt").read_text() == "a previous result"
+    )
+    assert listing(short.parent) == ["out", "short.toml"]
+
+
+@pytest.mark.parametrize("cmd", ["paper", "campaign"])
+def test_paper_and_campaign_refuse_a_non_empty_folder_before_running(tmp_path, cmd):
+    spec = tmp_path / "tiny.toml"
+    spec.write_text(TINY_CAMPAIGN)
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "summary.json").write_text("{}")
+    args = ["paper"] if cmd == "paper" else ["campaign", spec]
+    t0 = time.perf_counter()
+    r = run(*args, "--out", out)
+    assert r.exit_code == 2, r.output
+    assert nonblank(r.output) == [
+        f"error: {out}: the output folder is not empty (1 entry: summary.json); "
+        "give --force to replace it"
+    ]
+    assert time.perf_counter() - t0 < 5  # the paper takes far longer: refused before its run
+    assert (out / "summary.json").read_text() == "{}"
+
+
+def test_force_replaces_the_old_folder_and_says_so(short):
+    out = short.parent / "out"
+    out.mkdir()
+    for k in range(7):
+        (out / f"old{k}.txt").write_text("old")
+    r = run("simulate", short, "--out", out, "--force")
+    assert r.exit_code == 0, r.output
+    assert listing(out) == SHORT_FILES  # the old files gone, only this run's
+    assert nonblank(r.output)[-2:] == [
+        f"wrote results.npz, events.json and figures to {out}/",
+        f"--force: replaced the previous contents of {out}/ "
+        "(7 entries: old0.txt, old1.txt, old2.txt, old3.txt, old4.txt, ...)",
+    ]
+    assert listing(short.parent) == ["out", "short.toml"]  # no temporary folder left
+    # into a new folder (its parents made) --force says nothing more than a plain run
+    target = short.parent / "new" / "deeper"
+    r = run("simulate", short, "--out", target, "--force")
+    assert r.exit_code == 0, r.output
+    assert nonblank(r.output)[-1] == f"wrote results.npz, events.json and figures to {target}/"
+    assert listing(target) == SHORT_FILES and listing(short.parent / "new") == ["deeper"]
+
+
+def test_force_without_out_is_a_usage_error(short):
+    r = run("simulate", short, "--force")
+    assert r.exit_code == 2
+    assert nonblank(r.output) == [
+        "error: --force is for --out; give --out DIR (see main simulate --help)"
+    ]
+
+
+@pytest.mark.parametrize("existing", [False, True], ids=["new folder", "forced over an old one"])
+def test_a_write_failure_part_way_leaves_nothing(short, monkeypatch, existing):
+    """The disk fills while the second figure is written: exit 2, one line naming the folder,
+    no output folder (or the old one untouched) and no temporary folder."""
+    import matplotlib.figure
+
+    out = short.parent / "out"
+    if existing:
+        out.mkdir()
+        (out / "old.txt").write_text("old")
+    real_savefig = matplotlib.figure.Figure.savefig
+    seen = []
+
+    def savefig(self, fname, *a, **k):
+        seen.append(Path(fname))
+        if len(seen) == 2:  # results.npz, events.json and residuals.png are written by now
+            seen.append(listing(Path(fname).parent))
+            raise OSError(28, "No space left on device")
+        return real_savefig(self, fname, *a, **k)
+
+    monkeypatch.setattr(matplotlib.figure.Figure, "savefig", savefig)
+    r = run("simulate", short, "--out", out, *(["--force"] if existing else []))
+    assert r.exit_code == 2, r.output
+    assert nonblank(r.output) == [
+        f"error: {out}: cannot write the results, nothing was written: "
+        "[Errno 28] No space left on device"
+    ]
+    # it was written into a temporary folder beside the target, which is gone
+    assert seen[0].parent.parent == short.parent and seen[0].parent.name.startswith(".out.")
+    assert seen[2] == ["events.json", "residuals.png", "results.npz"]
+    assert not seen[0].parent.exists()
+    if existing:
+        assert listing(short.parent) == ["out", "short.toml"] and listing(out) == ["old.txt"]
+    else:
+        assert listing(short.parent) == ["short.toml"]
+
+
+@pytest.mark.parametrize(
+    "args", [("robot", "show", "paper5", "--out"), ("fmeca", "--out")], ids=["robot show", "fmeca"]
+)
+def test_writing_to_a_full_device_fails_with_one_line(args):
+    r = run(*args, "/dev/full")
+    assert r.exit_code == 2, r.output
+    assert nonblank(r.output) == ["error: /dev/full: cannot write: No space left on device"]
+
+
+def test_robot_show_writes_its_figure_whole_or_refuses(tmp_path, paper5):
+    png = tmp_path / "arm.png"
+    png.write_bytes(b"an old figure")
+    r = run("robot", "show", "paper5", "--out", png)  # a file is replaced, as before
+    assert r.exit_code == 0 and nonblank(r.output)[-1] == f"wrote {png}"
+    assert png.read_bytes().startswith(b"\x89PNG") and listing(tmp_path) == ["arm.png"]
+    bad = tmp_path / "arm.xyz"
+    r = run("robot", "show", "paper5", "--out", bad)
+    assert r.exit_code == 2
+    lines = nonblank(r.output)  # refused before the table is printed
+    assert len(lines) == 1 and lines[0].startswith(f"error: {bad}: cannot draw a .xyz file")
+    assert "png" in lines[0] and not bad.exists()
+    noext = tmp_path / "arm"  # written where asked (matplotlib alone would write arm.png)
+    r = run("robot", "show", "paper5", "--out", noext)
+    assert r.exit_code == 0 and noext.read_bytes().startswith(b"\x89PNG")
+    assert listing(tmp_path) == ["arm", "arm.png"]
+
+
+def test_a_simulation_error_is_one_line_and_exit_2(short, monkeypatch):
+    from faultarm import cli
+    from faultarm.errors import SimulationError
+
+    def diverging(scen):
+        raise SimulationError("the plant diverged\n  at t = 0.1 s:\n\n  |q| = inf")
+
+    monkeypatch.setattr(cli, "run_scenario", diverging)
+    out = short.parent / "out"
+    r = run("simulate", short, "--out", out)
+    assert r.exit_code == 2, r.output
+    assert nonblank(r.output) == ["error: the plant diverged at t = 0.1 s: |q| = inf"]
+    assert "Traceback" not in r.output and not out.exists()
+    assert SimulationError in cli.USER_ERRORS
+
+
+def test_a_blowing_up_run_is_one_line_and_writes_nothing(short):
+    """A fault torque of 1e300 N m (today: the core's SimulationError once the state is
+    infinite; refused when the file loads once magnitudes are checked): exit 2, one line."""
+    f = short.parent / "huge.toml"
+    text = SHORT.replace('kind = "amplifier_saturation"', 'kind = "actuator_torque"', 1)
+    f.write_text(
+        text.replace("voltage_v = 5.0", "torque_nm = 1e300", 1).replace(
+            "onset_s = 3.0", "onset_s = 0.1", 1
+        )
+    )
+    out = short.parent / "out"
+    r = run("simulate", f, "--out", out)
+    assert r.exit_code == 2, r.output
+    lines = nonblank(r.output)
+    assert len(lines) == 1 and lines[0].startswith("error: ") and "Traceback" not in r.output
+    assert listing(short.parent) == ["huge.toml", "short.toml"]
+
+
+@pytest.mark.parametrize(
+    ("args", "expect"),
+    [
+        (("paper", "--seed", "-1"), "Invalid value for '--seed': -1 is not in 0..2**63-1"),
+        (("paper", "--seed", 2**64), f"'--seed': {2**64} is not in 0..2**63-1"),
+        (("paper", "--seed", "x"), "Invalid value for '--seed': 'x' is not an integer"),
+        (("--bogus",), "No such option '--bogus'. (see main --help)"),
+        (("simulate",), "Missing argument 'SCENARIO_FILE'. (see main simulate --help)"),
+        (("campaign", "x.toml", "--workers", 0), "'--workers': 0 is not in the range x>=1"),
+        (("nosuch",), "No such command 'nosuch'."),
+        (("robot", "show", "--out"), "Option '--out' requires an argument."),
+    ],
+)
+def test_usage_errors_are_one_line_and_exit_2(args, expect):
+    r = run(*args)
+    assert r.exit_code == 2, r.output
+    lines = nonblank(r.output)
+    assert len(lines) == 1 and lines[0].startswith("error: ") and expect in lines[0], r.output
+
+
+def test_no_arguments_still_shows_the_help():
+    r = run()
+    assert r.exit_code == 2 and "Commands:" in r.output and "error" not in r.output  # click's
+
+
+def test_messages_are_joined_into_one_line():
+    from faultarm.cli import one_line
+
+    assert one_line("a.toml: line 3:\n  key `x`:\r\n\n must be positive ") == (
+        "a.toml: line 3: key `x`: must be positive"
+    )
+    assert one_line(KeyError("k")) == "'k'" and one_line("") == "(no message)"
+
+
+# ------------------------------------------------------------------------------ slow paths
+def _robot_file(tmp_path: Path, description: str, name: str = "paper5") -> Path:
+    f = tmp_path / "described.toml"
+    text = PAPER5_TOML.read_text()
+    text = re.sub(
+        r'(?m)^description = ".*"$', lambda m: f"description = {json.dumps(description)}", text
+    )
+    f.write_text(text.replace('name = "paper5"', f"name = {json.dumps(name)}", 1))
+    return f
+
+
+@pytest.mark.parametrize("text", ["1" * 100_000, "a." * 50_000], ids=["digits", "words"])
+def test_robot_show_prints_a_100_kb_description_quickly(tmp_path, text):
+    """rich's highlighter (its `call` and `number_complex` patterns) is quadratic in a run of
+    word characters: 10 kB took seconds, 100 kB minutes. The command line prints text plain."""
+    f = _robot_file(tmp_path, text)
+    t0 = time.perf_counter()
+    r = CliRunner().invoke(main, ["robot", "show", str(f)], env={"COLUMNS": "400"})
+    assert r.exit_code == 0, r.output
+    assert time.perf_counter() - t0 < 5
+    assert "".join(r.output.split("\n")).find(text) > 0  # printed whole (wrapped at 400)
+
+
+def test_robot_show_prints_names_and_descriptions_as_given(tmp_path):
+    """No rich markup nor emoji codes in a robot's name or description: '[/x]' was a
+    MarkupError traceback, '[bold]' vanished, ':smile:' became an emoji."""
+    desc = "see [/x] and [bold]this[/bold] :smile: [link=http://a]"
+    f = _robot_file(tmp_path, desc, name="arm [red]")
+    r = run("robot", "show", f)
+    assert r.exit_code == 0, r.output
+    assert nonblank(r.output)[0].strip() == f"arm [red]: 5 joints ({f})"
+    assert nonblank(r.output)[-1] == desc
+
+
+# ------------------------------------------------------------------------------ Ctrl-C
+def _cli_process(args, cwd: Path, prelude: str = "") -> subprocess.Popen:
+    """``faultarm ARGS`` in a process of its own (this tree's package), ``prelude`` run first."""
+    code = f"{prelude}\nfrom faultarm.cli import main\nmain({[str(a) for a in args]!r}, prog_name='faultarm')"
+    env = dict(os.environ, PYTHONPATH=str(Path(faultarm.__file__).parents[1]), COLUMNS="200")
+    return subprocess.Popen(
+        [sys.executable, "-c", code], cwd=cwd, env=env, text=True,
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+    )  # fmt: skip
+
+
+#: an interrupt at the second figure, when three files are in the temporary folder
+INTERRUPT_AT_SECOND_FIGURE = """
+import os, signal, matplotlib.figure
+_real, _calls = matplotlib.figure.Figure.savefig, []
+def _savefig(self, fname, *a, **k):
+    _calls.append(fname)
+    if len(_calls) == 2:
+        open(os.environ["SEEN"], "w").write(repr(sorted(os.listdir(os.path.dirname(fname)))))
+        os.kill(os.getpid(), signal.SIGINT)
+    return _real(self, fname, *a, **k)
+matplotlib.figure.Figure.savefig = _savefig
+"""
+
+
+@pytest.mark.parametrize("existing", [False, True], ids=["new folder", "forced over an old one"])
+def test_ctrl_c_while_writing_exits_130_and_leaves_nothing(short, tmp_path, monkeypatch, existing):
+    seen = tmp_path / "seen.txt"
+    monkeypatch.setenv("SEEN", str(seen))
+    out = short.parent / "out"
+    if existing:
+        out.mkdir()
+        (out / "old.txt").write_text("old")
+    args = ["simulate", short, "--out", out, *(["--force"] if existing else [])]
+    p = _cli_process(args, short.parent, INTERRUPT_AT_SECOND_FIGURE)
+    stdout, stderr = p.communicate(timeout=120)
+    assert p.returncode == 130, (stdout, stderr)
+    assert stderr == "interrupted\n" and "Traceback" not in stdout
+    assert eval(seen.read_text()) == ["events.json", "residuals.png", "results.npz"]
+    if existing:  # the old results as they were, no temporary folder
+        assert listing(short.parent) == ["out", "short.toml"] and listing(out) == ["old.txt"]
+    else:
+        assert listing(short.parent) == ["short.toml"]
+
+
+LONG_CAMPAIGN = TINY_CAMPAIGN.replace("repeats = 1", "repeats = 300\nchunk_size = 1\nthreads = 1")
+
+
+def test_ctrl_c_during_a_campaign_exits_130_within_seconds(tmp_path):
+    """A 600-run campaign (about 20 s) interrupted after 2.5 s: the interrupt is seen when the
+    current chunk's core call returns."""
+    spec = tmp_path / "long.toml"
+    spec.write_text(LONG_CAMPAIGN)
+    p = _cli_process(["campaign", spec, "--out", tmp_path / "out"], tmp_path)
+    time.sleep(2.5)
+    assert p.poll() is None  # still running
+    p.send_signal(signal.SIGINT)
+    t0 = time.perf_counter()
+    stdout, stderr = p.communicate(timeout=60)
+    assert time.perf_counter() - t0 < 3, (stdout, stderr)
+    assert p.returncode == 130 and stderr == "interrupted\n", (stdout, stderr)
+    assert "campaign tiny" not in stdout and listing(tmp_path) == ["long.toml"]

@@ -1,11 +1,17 @@
 """The ``faultarm`` command line (click).
 
-Exit codes: 0 on success, 2 on bad input (a one-line message naming the file, key and line,
-no traceback), 1 on an unexpected failure.
+Exit codes: 0 on success, 2 on bad input (a one-line ``error: ...`` naming the file, key and
+line, or the argument; no traceback, nothing written), 130 on Ctrl-C (one line
+``interrupted``, nothing half-written), 1 on an unexpected failure.
+
+Output folders (``--out`` of paper, simulate and campaign) are written whole or not at all: into
+a temporary folder beside the target, moved into place once every file is written (see
+:mod:`faultarm.output`). A non-empty folder is refused unless ``--force`` is given.
 """
 
 from __future__ import annotations
 
+import io
 import json
 import math
 import sys
@@ -17,28 +23,140 @@ import click
 import numpy as np
 from rich.console import Console
 from rich.table import Table
+from rich.text import Text
 
 from faultarm import campaign as camp
-from faultarm import kinematics
+from faultarm import errors, kinematics, output
 from faultarm import paper as paper_mod
-from faultarm.errors import DesignError, IKError, RobotFileError, ScenarioError
 from faultarm.fmeca import load_fmeca
 from faultarm.robot import Robot
 from faultarm.scenario import Scenario, run_scenario
 
-#: Errors that are the user's input, reported in one line with exit code 2.
-USER_ERRORS = (RobotFileError, ScenarioError, IKError, DesignError, OSError, ValueError)
+#: Errors that are the user's input, reported in one line with exit code 2: every exception
+#: of faultarm.errors (those added later included), OSError (a file missing, unreadable or not
+#: writable) and ValueError (the library's checks of arguments).
+USER_ERRORS: tuple[type[Exception], ...] = (
+    *(
+        c
+        for c in (getattr(errors, n) for n in errors.__all__)
+        if isinstance(c, type) and issubclass(c, Exception)
+    ),
+    OSError,
+    ValueError,
+)
+
+#: The seeds the command line takes (the runs derive further seeds from it by small offsets).
+SEED_MAX = 2**63 - 1
+
+
+def one_line(message: object) -> str:
+    """``message`` on one line: its lines joined by a space, surrounding blanks dropped."""
+    text = " ".join(ln.strip() for ln in str(message).splitlines() if ln.strip())
+    return text or "(no message)"
+
+
+class _OneLineError(click.ClickException):
+    """A usage error (a bad option or argument) shown as one line, exit code 2."""
+
+    exit_code = 2
+
+    def show(self, file=None) -> None:
+        click.echo(f"error: {self.format_message()}", err=True)
+
+
+def _usage_line(e: click.UsageError) -> _OneLineError:
+    hint = ""
+    if e.ctx is not None:
+        hint = f" (see {e.ctx.command_path} --help)"
+    return _OneLineError(one_line(e.format_message()) + hint)
 
 
 class _Group(click.Group):
-    """Turn user errors into one line on stderr and exit code 2."""
+    """Turn user errors into one line on stderr and exit code 2, Ctrl-C into exit code 130."""
+
+    def make_context(self, info_name, args, parent=None, **extra):
+        try:
+            return super().make_context(info_name, args, parent=parent, **extra)
+        except click.exceptions.NoArgsIsHelpError:
+            raise
+        except click.UsageError as e:
+            raise _usage_line(e) from None
 
     def invoke(self, ctx):
         try:
             return super().invoke(ctx)
+        except click.exceptions.NoArgsIsHelpError:
+            raise
+        except click.UsageError as e:
+            raise _usage_line(e) from None
         except USER_ERRORS as e:
-            click.echo(f"error: {e}", err=True)
+            click.echo(f"error: {one_line(e) if str(e) else type(e).__name__}", err=True)
             ctx.exit(2)
+        except KeyboardInterrupt:
+            click.echo("interrupted", err=True)
+            ctx.exit(130)
+
+
+def _console() -> Console:
+    """A console that prints text as given: no markup, emoji codes or highlighting, so that a
+    robot's name or description, or a path, is never styled, refused as bad markup, or run
+    through the highlighter's regular expressions (quadratic on long runs of word characters)."""
+    return Console(markup=False, emoji=False, highlight=False)
+
+
+class _OutPath(click.Path):
+    """A path option that refuses an empty value (``Path("")`` would be the working folder)."""
+
+    def convert(self, value, param, ctx):
+        if isinstance(value, str) and value.strip() == "":
+            self.fail("an empty path; give a folder or file name", param, ctx)
+        return super().convert(value, param, ctx)
+
+
+class _Seed(click.ParamType):
+    name = "integer"
+
+    def convert(self, value, param, ctx):
+        try:
+            v = int(value)
+        except (TypeError, ValueError):
+            self.fail(f"{value!r} is not an integer", param, ctx)
+        if not 0 <= v <= SEED_MAX:
+            self.fail(f"{v} is not in 0..2**63-1", param, ctx)
+        return v
+
+
+def _out_option(default: Path | None, help: str):
+    return click.option(
+        "--out",
+        "out",
+        type=_OutPath(file_okay=False, path_type=Path),
+        default=default,
+        show_default=default is not None,
+        help=help,
+    )
+
+
+_force_option = click.option(
+    "--force",
+    is_flag=True,
+    default=False,
+    help="Replace an existing non-empty --out folder (only once the new results are complete).",
+)
+
+
+def _check_out(out: Path | None, force: bool) -> list[str]:
+    """Before any work: the output folder can be written (what --force will replace)."""
+    if out is None:
+        return []
+    return output.check_folder(out, force=force, hint="--force")
+
+
+def _say_replaced(console: Console, out: Path, replaced: list[str]) -> None:
+    if replaced:
+        console.print(
+            f"--force: replaced the previous contents of {out}/ ({output.describe_entries(replaced)})"
+        )
 
 
 @click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
@@ -49,23 +167,20 @@ def main() -> None:
 
 
 @main.command()
+@_out_option(Path("faultarm-out"), "Folder for figures, reports, arrays and summary.json.")
+@_force_option
 @click.option(
-    "--out",
-    "out",
-    type=click.Path(file_okay=False, path_type=Path),
-    default=Path("faultarm-out"),
-    show_default=True,
-    help="Folder for figures, reports, arrays and summary.json.",
+    "--seed", type=_Seed(), default=0, show_default=True, help="Seed of the sensor noise."
 )
-@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the sensor noise.")
-def paper(out: Path, seed: int) -> None:
+def paper(out: Path, force: bool, seed: int) -> None:
     """Run the whole paper on the embedded robot paper5 and write the report."""
-    console = Console()
+    console = _console()
+    replaced = _check_out(out, force)
     t0 = time.perf_counter()
     with console.status("simulating the paper's scenarios on paper5 ..."):
         run = paper_mod.run_paper(seed=seed)
     with console.status("writing figures and reports ..."):
-        written = paper_mod.write_outputs(run, out)
+        written = paper_mod.write_outputs(run, out, force=force, hint="--force")
     table = Table(title="faultarm paper: paper5 (a reconstruction of Noureddine 2004's arm)")
     table.add_column("quantity")
     table.add_column("value")
@@ -75,28 +190,21 @@ def paper(out: Path, seed: int) -> None:
     console.print(
         f"wrote {len(written)} files to {out}/ (report.html, report.md, summary.json, results.npz, figures) in {time.perf_counter() - t0:.1f} s"
     )
-
-
-def _prepare_out(out: Path | None) -> None:
-    """Create the output folder only once the input is known to be good."""
-    if out is not None:
-        out.mkdir(parents=True, exist_ok=True)
+    _say_replaced(console, out, replaced)
 
 
 @main.command()
 @click.argument("scenario_file", type=click.Path(dir_okay=False, path_type=Path))
-@click.option(
-    "--out",
-    "out",
-    type=click.Path(file_okay=False, path_type=Path),
-    default=None,
-    help="Folder for the figures, results.npz and events.json.",
-)
-def simulate(scenario_file: Path, out: Path | None) -> None:
+@_out_option(None, "Folder for the figures, results.npz and events.json.")
+@_force_option
+def simulate(scenario_file: Path, out: Path | None, force: bool) -> None:
     """Run the scenario in SCENARIO_FILE (see faultarm/models/scenario_example.toml)."""
-    console = Console()
+    if force and out is None:
+        raise click.UsageError("--force is for --out; give --out DIR")
+    console = _console()
     scen = Scenario.from_toml(scenario_file)  # validates everything before anything is written
-    with console.status(f"simulating {scenario_file} ..."):
+    replaced = _check_out(out, force)
+    with console.status(Text(f"simulating {scenario_file} ...")):
         res = run_scenario(scen)
     events = {
         "detection": None if res.detection is None else vars(res.detection),
@@ -104,19 +212,21 @@ def simulate(scenario_file: Path, out: Path | None) -> None:
         "crossings": len(res.crossings),
         "t_end_s": float(res.t[-1]) if len(res.t) else 0.0,
     }
+    if out is not None:
+        with output.staged_folder(out, force=force, hint="--force") as d:
+            res.to_npz(d / "results.npz")
+            output.write_file(d / "events.json", json.dumps(events, indent=2))
+            res.plot("residuals").savefig(d / "residuals.png", dpi=110)
+            res.plot("trajectories").savefig(d / "trajectories.png", dpi=110)
+            if res.r_momentum is not None:
+                res.plot("residuals", residual="r_momentum").savefig(d / "momentum.png", dpi=110)
     console.print(
         f"{scen.robot.name}: simulated {events['t_end_s']:.4f} s in {len(res.t)} recorded steps"
     )
     console.print(f"detection: {events['detection']}; isolation: {events['isolation']}")
     if out is not None:
-        _prepare_out(out)
-        res.to_npz(out / "results.npz")
-        (out / "events.json").write_text(json.dumps(events, indent=2))
-        res.plot("residuals").savefig(out / "residuals.png", dpi=110)
-        res.plot("trajectories").savefig(out / "trajectories.png", dpi=110)
-        if res.r_momentum is not None:
-            res.plot("residuals", residual="r_momentum").savefig(out / "momentum.png", dpi=110)
         console.print(f"wrote results.npz, events.json and figures to {out}/")
+        _say_replaced(console, out, replaced)
 
 
 @main.command()
@@ -134,32 +244,30 @@ def simulate(scenario_file: Path, out: Path | None) -> None:
     metavar="ADDRESS",
     help="Run on a Dask scheduler, e.g. tcp://host:8786 (same numbers as locally).",
 )
-@click.option(
-    "--out",
-    "out",
-    type=click.Path(file_okay=False, path_type=Path),
-    default=Path("campaign-out"),
-    show_default=True,
-    help="Folder for the tables, summary.json and figures.",
-)
-def campaign(spec_file: Path, workers: int | None, dask_address: str | None, out: Path) -> None:
+@_out_option(Path("campaign-out"), "Folder for the tables, summary.json and figures.")
+@_force_option
+def campaign(
+    spec_file: Path, workers: int | None, dask_address: str | None, out: Path, force: bool
+) -> None:
     """Run the Monte Carlo FDI campaign in SPEC_FILE (see faultarm/models/campaign_example.toml)."""
     if workers is not None and dask_address is not None:
-        raise ValueError("campaign: give either --workers or --dask, not both")
+        raise click.UsageError("campaign: give either --workers or --dask, not both")
     if not spec_file.exists():
         raise FileNotFoundError(f"{spec_file}: no such campaign file")
     spec = camp.load_campaign_spec(spec_file)
     if workers is not None:
         spec = replace(spec, threads=workers)
+    replaced = _check_out(out, force)
     result = camp.run_campaign(spec, dask_address=dask_address, progress=True)
-    _prepare_out(out)
-    result.save(out)
-    for name, fig in (
-        ("delays", camp.delay_figure(result)),
-        ("roc", camp.roc_figure(result)),
-        ("confusion", camp.confusion_figure(result)),
-    ):
-        fig.savefig(out / f"{name}.png", dpi=110)
+    figs = {
+        "delays": camp.delay_figure(result),
+        "roc": camp.roc_figure(result),
+        "confusion": camp.confusion_figure(result),
+    }
+    with output.staged_folder(out, force=force, hint="--force") as d:
+        result.save(d)
+        for name, fig in figs.items():
+            fig.savefig(d / f"{name}.png", dpi=110)
     s = result.summary()
     table = Table(
         title=f"campaign {spec.name}: {len(result.runs)} runs in {result.wall_time_s:.1f} s ({result.backend})"
@@ -171,9 +279,11 @@ def campaign(spec_file: Path, workers: int | None, dask_address: str | None, out
             str(r["fault_model"]), str(r["joint"]), f"{r['detection_probability']:.2f}",
             f"{1000 * r['delay_p95_s']:.1f}", f"{r['isolation_accuracy']:.2f}",
         )  # fmt: skip
-    Console().print(table)
-    Console().print(f"overall: {s.get('overall', '')}")
-    Console().print(f"wrote tables, summary.json and figures to {out}/")
+    console = _console()
+    console.print(table)
+    console.print(f"overall: {s.get('overall', '')}")
+    console.print(f"wrote tables, summary.json and figures to {out}/")
+    _say_replaced(console, out, replaced)
 
 
 @main.command()
@@ -243,7 +353,7 @@ def ik(x, y, z, pitch_deg, yaw_deg, robot_name, locks, branch) -> None:
 @click.option(
     "--out",
     "out_file",
-    type=click.Path(dir_okay=False, path_type=Path),
+    type=_OutPath(dir_okay=False, path_type=Path),
     default=None,
     help="Write to this file instead of the terminal.",
 )
@@ -253,7 +363,7 @@ def fmeca(fmt: str, chart_path: Path | None, out_file: Path | None) -> None:
     chart = load_fmeca(chart_path)
     text = {"markdown": chart.to_markdown, "html": chart.to_html, "csv": chart.to_csv}[fmt]()
     if out_file is not None:
-        out_file.write_text(text)
+        output.write_file(out_file, text)
         click.echo(f"wrote {out_file}")
     else:
         click.echo(text)
@@ -269,7 +379,7 @@ def robot() -> None:
 @click.option(
     "--out",
     "out_file",
-    type=click.Path(dir_okay=False, path_type=Path),
+    type=_OutPath(dir_okay=False, path_type=Path),
     default=None,
     help="Save a figure of the arm (PNG).",
 )
@@ -277,6 +387,12 @@ def robot_show(name_or_path: str, out_file: Path | None) -> None:
     """Parameters, limits and named configurations of a robot (embedded name or TOML path)."""
     r = Robot.load(name_or_path)
     spec = r.to_dict()
+    if out_file is not None:  # drawn and written first: a bad path is the one line printed
+        q = r.configurations.get("operating_point", np.zeros(r.n))
+        from faultarm import plotting  # here: matplotlib's import time, for one option
+
+        fig = plotting.plot_arm(r, q, title=f"{r.name}")
+        output.write_file(out_file, _figure_bytes(fig, out_file))
     t = Table(title=f"{r.name}: {r.n} joints ({r.source})")
     for col in (
         "joint",
@@ -299,18 +415,27 @@ def robot_show(name_or_path: str, out_file: Path | None) -> None:
             f"{j['motor']['gear_ratio']:g}", f"{r.motors.armature[k]:.4g}", f"{r.motors.torque_per_volt[k]:.4g}",
             f"{j['motor']['voltage_limit']:g}",
         )  # fmt: skip
-    console = Console()
+    console = _console()
     console.print(t)
     for name, q in r.configurations.items():
         console.print(f"{name}: ({', '.join(f'{v:.2f}' for v in np.degrees(q))}) deg")
     if spec.get("description"):
         console.print(spec["description"])
     if out_file is not None:
-        q = r.configurations.get("operating_point", np.zeros(r.n))
-        from faultarm import plotting  # here: matplotlib's import time, for one option
-
-        plotting.plot_arm(r, q, title=f"{r.name}").savefig(out_file, dpi=110)
         console.print(f"wrote {out_file}")
+
+
+def _figure_bytes(fig, path: Path) -> bytes:
+    """The figure in the format of ``path``'s suffix (PNG without one), at 110 dpi."""
+    fmt = path.suffix[1:].lower() or "png"
+    supported = fig.canvas.get_supported_filetypes()
+    if fmt not in supported:
+        raise ValueError(
+            f"{path}: cannot draw a .{fmt} file (formats: {', '.join(sorted(supported))})"
+        )
+    buf = io.BytesIO()
+    fig.savefig(buf, format=fmt, dpi=110)
+    return buf.getvalue()
 
 
 if __name__ == "__main__":  # pragma: no cover

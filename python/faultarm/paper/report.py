@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from faultarm.campaign import confusion_figure
+from faultarm.output import staged_folder
 from faultarm.paper.constants import FAULT_ONSET_S, SENSOR_FAULT_JOINT, SENSOR_OFFSET_RAD
 from faultarm.paper.run import PaperRun
 from faultarm.paper.summary import nan_to_none, summary_rows
@@ -79,18 +80,33 @@ def _table(rows: list[tuple[str, str]]) -> str:
     return "\n".join(out)
 
 
-def write_outputs(run: PaperRun, out: str | Path) -> dict[str, Path]:
-    """Write figures (PNG), report.md, report.html, results.npz and summary.json into ``out``."""
+def write_outputs(
+    run: PaperRun, out: str | Path, *, force: bool = False, hint: str = "force=True"
+) -> dict[str, Path]:
+    """Write figures (PNG), report.md, report.html, results.npz and summary.json into ``out``.
+
+    The folder is written whole or not at all (see :func:`faultarm.output.staged_folder`): the
+    files go into a temporary folder beside ``out``, which becomes ``out`` once all are written.
+    An existing non-empty ``out`` is refused (:class:`faultarm.output.FolderNotEmptyError`)
+    unless ``force`` is given; it is then replaced only once the new folder is complete.
+    ``hint`` is how the refusal names ``force`` (the command line's ``--force``).
+    """
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    written: dict[str, Path] = {}
+    figs = figures(run)  # drawn before anything is written: a failing figure writes nothing
+    with staged_folder(out, force=force, hint=hint) as d:
+        names = _write_into(run, figs, d)
+    return {key: out / name for key, name in names.items()}
+
+
+def _write_into(run: PaperRun, figs: dict[str, Any], d: Path) -> dict[str, str]:
+    """Write the paper run's files into the folder ``d``; their names by key."""
+    written: dict[str, str] = {}
     pngs: dict[str, bytes] = {}
-    for stem, fig in figures(run).items():
+    for stem, fig in figs.items():
         data = _png(fig)
         pngs[stem] = data
-        p = out / f"{stem}.png"
-        p.write_bytes(data)
-        written[stem] = p
+        (d / f"{stem}.png").write_bytes(data)
+        written[stem] = f"{stem}.png"
     arrays = {}
     for tag, res in (
         ("fault_free", run.fault_free),
@@ -101,26 +117,22 @@ def write_outputs(run: PaperRun, out: str | Path) -> dict[str, Path]:
             a = getattr(res, k)
             if a is not None:
                 arrays[f"{tag}_{k}"] = a
-    np.savez_compressed(out / "results.npz", **arrays)
-    written["results"] = out / "results.npz"
-    (out / "summary.json").write_text(
-        json.dumps(nan_to_none(run.summary), indent=2, allow_nan=False)
-    )
+    np.savez_compressed(d / "results.npz", **arrays)
+    written["results"] = "results.npz"
+    (d / "summary.json").write_text(json.dumps(nan_to_none(run.summary), indent=2, allow_nan=False))
     if run.fmeca is not None:
-        (out / "fmeca.md").write_text(run.fmeca.to_markdown())
-        (out / "fmeca.html").write_text(run.fmeca.to_html())
-        run.fmeca.to_csv(out / "fmeca.csv")
-        written["fmeca"] = out / "fmeca.html"
+        (d / "fmeca.md").write_text(run.fmeca.to_markdown())
+        (d / "fmeca.html").write_text(run.fmeca.to_html())
+        run.fmeca.to_csv(d / "fmeca.csv")
+        written["fmeca"] = "fmeca.html"
     if run.fdi_campaign is not None:
-        run.fdi_campaign.save(out / "fdi-campaign")
-        written["fdi_campaign"] = out / "fdi-campaign"
-    written["summary"] = out / "summary.json"
-    md = _report_markdown(run, {k: f"{k}.png" for k in pngs})
-    (out / "report.md").write_text(md)
-    written["report_md"] = out / "report.md"
-    page = _report_html(run, pngs)
-    (out / "report.html").write_text(page)
-    written["report_html"] = out / "report.html"
+        run.fdi_campaign.save(d / "fdi-campaign")
+        written["fdi_campaign"] = "fdi-campaign"
+    written["summary"] = "summary.json"
+    (d / "report.md").write_text(_report_markdown(run, {k: f"{k}.png" for k in pngs}))
+    written["report_md"] = "report.md"
+    (d / "report.html").write_text(_report_html(run, pngs))
+    written["report_html"] = "report.html"
     return written
 
 

@@ -1,0 +1,252 @@
+"""Output folders and files written whole or not at all.
+
+A folder of results is written into a fresh temporary folder beside its target (so on the same
+file system) and moved into place only once every file in it is written; on any failure, an
+interrupt included, the temporary folder is removed and an existing target is left as it was.
+An existing non-empty target is refused unless ``force`` is given; then the old folder is
+replaced only once the new one is complete. A single output file is written the same way when
+it is a regular file (or does not exist yet); a special file (``/dev/stdout``, a pipe) is written
+directly, every write, flush and close checked.
+
+Only the standard library is imported here, so every layer may use this module.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import secrets
+import shutil
+import signal
+import stat
+import threading
+from collections.abc import Iterator
+from pathlib import Path
+
+__all__ = ["FolderNotEmptyError", "check_folder", "staged_folder", "write_file"]
+
+#: How many of a replaced folder's entries a message names.
+SHOWN = 5
+
+
+class FolderNotEmptyError(FileExistsError):
+    """The output folder holds files and ``force`` was not given."""
+
+
+def _entries(folder: Path) -> list[str]:
+    return sorted(p.name for p in folder.iterdir())
+
+
+def describe_entries(names: list[str]) -> str:
+    """``"3 entries: a, b, c"``, at most :data:`SHOWN` of them named."""
+    shown = ", ".join(names[:SHOWN]) + (", ..." if len(names) > SHOWN else "")
+    return f"{len(names)} {'entry' if len(names) == 1 else 'entries'}: {shown}"
+
+
+def check_folder(out: str | os.PathLike, *, force: bool, hint: str = "force=True") -> list[str]:
+    """Check, before any work, that ``out`` can become the output folder.
+
+    Returns the names of the entries an existing folder holds (what ``force`` will replace).
+    Raises :class:`ValueError` for an empty path, :class:`NotADirectoryError` when ``out`` or
+    one of its parents is not a folder, :class:`FolderNotEmptyError` for a non-empty folder
+    without ``force`` (``hint`` names how to give it), :class:`PermissionError` when the folder
+    cannot be created or replaced.
+    """
+    if os.fspath(out) == "":
+        raise ValueError("the output folder is an empty path")
+    target = Path(out)
+    if target.exists() and not target.is_dir():
+        raise NotADirectoryError(f"{target}: exists and is not a folder")
+    names: list[str] = []
+    if target.is_dir():
+        names = _entries(target)
+        if names and not force:
+            raise FolderNotEmptyError(
+                f"{target}: the output folder is not empty ({describe_entries(names)}); "
+                f"give {hint} to replace it"
+            )
+    # the nearest existing ancestor must be a folder we may write in (the temporary folder
+    # and any missing parents are made there)
+    parent = _resolved(target).parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise NotADirectoryError(f"{target}: {parent} is not a folder")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise PermissionError(f"{target}: cannot write in {parent}")
+    return names
+
+
+def _resolved(target: Path) -> Path:
+    """The target with a symbolic link as its last component followed (its folder is written)."""
+    return target.resolve() if target.is_symlink() else Path(os.path.abspath(target))
+
+
+@contextlib.contextmanager
+def _sigint_deferred() -> Iterator[None]:
+    """Hold back SIGINT for a few file-system calls (a rename pair, a clean-up): the interrupt
+    is raised once they are done, so it cannot leave them half-done."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list[object] = []
+    try:
+        previous = signal.signal(signal.SIGINT, lambda *a: caught.append(a))
+    except ValueError:  # not the main interpreter
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        if caught:
+            raise KeyboardInterrupt
+
+
+def _make_parents(folder: Path) -> list[Path]:
+    """Make the missing folders of ``folder``, returning those made (deepest first)."""
+    made = []
+    p = folder
+    while not p.exists():
+        made.append(p)
+        p = p.parent
+    for d in reversed(made):
+        d.mkdir()
+    return made
+
+
+def _remove_made(made: list[Path]) -> None:
+    for d in made:  # deepest first; only while empty
+        with contextlib.suppress(OSError):
+            d.rmdir()
+
+
+def _fresh_name(parent: Path, name: str, tag: str) -> Path:
+    return parent / f".{name}.{tag}-{secrets.token_hex(4)}"
+
+
+@contextlib.contextmanager
+def staged_folder(
+    out: str | os.PathLike, *, force: bool, hint: str = "force=True"
+) -> Iterator[Path]:
+    """Yield a new empty folder beside ``out`` to write into; on leaving the block normally, it
+    becomes ``out`` (an existing ``out`` is replaced then, allowed only with ``force`` unless it
+    is empty). On an exception, ``KeyboardInterrupt`` included, it is removed and ``out`` is
+    left as it was; so are the parent folders, which are made when missing."""
+    check_folder(out, force=force, hint=hint)
+    target = _resolved(Path(out))
+    made = _make_parents(target.parent)
+    try:
+        while True:
+            tmp = _fresh_name(target.parent, target.name, "partial")
+            try:
+                tmp.mkdir()  # mode 0o777 & ~umask, like the folder it becomes
+                break
+            except FileExistsError:  # pragma: no cover - a 32-bit random name taken
+                continue
+    except BaseException:
+        _remove_made(made)
+        raise
+    try:
+        try:
+            yield tmp
+        except OSError as e:  # a write failed: say so of the folder asked for, not the temporary
+            msg = str(e).replace(str(tmp), str(target))
+            err = type(e)(f"{out}: cannot write the results, nothing was written: {msg}")
+            err.errno = e.errno
+            raise err from e
+        _commit(tmp, target, force=force, hint=hint)
+    except BaseException:
+        with _sigint_deferred():
+            shutil.rmtree(tmp, ignore_errors=True)
+            _remove_made(made)
+        raise
+
+
+def _commit(tmp: Path, target: Path, *, force: bool, hint: str) -> None:
+    """Move the complete folder ``tmp`` to ``target``, replacing an old one only now."""
+    with _sigint_deferred():
+        if not target.exists() and not target.is_symlink():
+            os.rename(tmp, target)
+            return
+        if not target.is_dir():
+            raise NotADirectoryError(f"{target}: exists and is not a folder")
+        names = _entries(target)
+        if not names:
+            os.rename(tmp, target)  # POSIX: a rename replaces an empty folder
+            return
+        if not force:  # it was filled while the results were computed
+            raise FolderNotEmptyError(
+                f"{target}: the output folder is not empty ({describe_entries(names)}); "
+                f"give {hint} to replace it"
+            )
+        old = _fresh_name(target.parent, target.name, "replaced")
+        os.rename(target, old)
+        try:
+            os.rename(tmp, target)
+        except BaseException:
+            os.rename(old, target)
+            raise
+        shutil.rmtree(old, ignore_errors=True)
+
+
+def write_file(path: str | os.PathLike, data: bytes | str) -> None:
+    """Write ``data`` (a ``str`` as UTF-8) to ``path`` whole or not at all.
+
+    A regular file (or a new one) is written to a temporary file beside it, which then replaces
+    it; a special file (a device, a pipe) is written directly. Every write, flush and close is
+    checked: a failure raises :class:`OSError` naming ``path``.
+    """
+    if os.fspath(path) == "":
+        raise ValueError("the output file is an empty path")
+    path = Path(path)
+    raw = data.encode("utf-8") if isinstance(data, str) else bytes(data)
+    try:
+        st = path.stat()
+    except FileNotFoundError:
+        st = None
+    except OSError as e:
+        raise _named(e, path) from None
+    if st is not None and stat.S_ISDIR(st.st_mode):
+        raise IsADirectoryError(f"{path}: is a folder, not a file")
+    try:
+        if st is not None and not stat.S_ISREG(st.st_mode):
+            _write_through(path, raw)
+            return
+        real = path.resolve() if path.is_symlink() else path
+        tmp = _fresh_name(real.parent, real.name, "partial")
+        try:
+            _write_through(tmp, raw, exclusive=True)
+            if st is not None:
+                os.chmod(tmp, stat.S_IMODE(st.st_mode))
+            os.replace(tmp, real)
+        except BaseException:
+            with _sigint_deferred(), contextlib.suppress(OSError):
+                tmp.unlink()
+            raise
+    except OSError as e:
+        if str(e).startswith(f"{path}:"):
+            raise
+        raise _named(e, path) from None
+
+
+def _named(e: OSError, path: Path) -> OSError:
+    """``e`` as the same kind of error with a one-line message naming ``path``."""
+    err = type(e)(f"{path}: cannot write: {e.strerror or e}")
+    err.errno = e.errno
+    return err
+
+
+def _write_through(path: Path, raw: bytes, *, exclusive: bool = False) -> None:
+    """Write, flush and close, every step's error raised (no buffered error lost)."""
+    flags = os.O_WRONLY | (os.O_CREAT | os.O_EXCL if exclusive else os.O_TRUNC)
+    fd = os.open(path, flags, 0o666)
+    try:
+        view = memoryview(raw)
+        while view:
+            n = os.write(fd, view)
+            view = view[n:]
+        if exclusive:
+            os.fsync(fd)  # a regular file: its data is on disk before it replaces the old one
+    finally:
+        os.close(fd)
