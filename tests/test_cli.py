@@ -993,7 +993,8 @@ def test_a_blowing_up_run_is_one_line_and_writes_nothing(short):
         (("paper", "--seed", "x"), "Invalid value for '--seed': 'x' is not an integer"),
         (("--bogus",), "No such option '--bogus'. (see main --help)"),
         (("simulate",), "Missing argument 'SCENARIO_FILE'. (see main simulate --help)"),
-        (("campaign", "x.toml", "--workers", 0), "'--workers': 0 is not in the range x>=1"),
+        (("campaign", "x.toml", "--workers", 0), "'--workers': 0 is not in the range 1<=x<=1024"),
+        (("campaign", "x.toml", "--workers", 2**70), f"'--workers': {2**70} is not in the range"),
         (("nosuch",), "No such command 'nosuch'."),
         (("robot", "show", "--out"), "Option '--out' requires an argument."),
     ],
@@ -1115,3 +1116,32 @@ def test_ctrl_c_during_a_campaign_exits_130_within_seconds(tmp_path):
     assert time.perf_counter() - t0 < 3, (stdout, stderr)
     assert p.returncode == 130 and stderr == "interrupted\n", (stdout, stderr)
     assert "campaign tiny" not in stdout and listing(tmp_path) == ["long.toml"]
+
+
+@pytest.mark.parametrize("force", [False, True], ids=["plain", "--force"])
+def test_the_working_folder_and_its_parents_are_never_the_output_folder(short, monkeypatch, force):
+    """``--out .`` wrote into the working folder; replacing it whole would delete it."""
+    here = short.parent / "here"
+    here.mkdir()  # empty: even so the folder would be swapped under the shell
+    monkeypatch.chdir(here)
+    for out, what in ((".", "is the working folder"), ("..", "holds the working folder")):
+        r = run("simulate", short, "--out", out, *["--force"] * force)
+        assert r.exit_code == 2, r.output
+        assert nonblank(r.output) == [
+            f"error: {out}: {what}; the output folder is written as a whole (and replaced "
+            "with --force): give a folder of its own, e.g. out/"
+        ]
+    assert listing(short.parent) == ["here", "short.toml"] and listing(here) == []
+
+
+def test_force_through_a_symbolic_link_replaces_the_folder_it_names(short):
+    real = short.parent / "real"
+    real.mkdir()
+    (real / "old.txt").write_text("old")
+    link = short.parent / "link"
+    link.symlink_to(real, target_is_directory=True)
+    r = run("simulate", short, "--out", link, "--force")
+    assert r.exit_code == 0, r.output
+    assert link.is_symlink() and link.resolve() == real.resolve()
+    assert listing(real) == SHORT_FILES
+    assert listing(short.parent) == ["link", "real", "short.toml"]

@@ -45,6 +45,9 @@ USER_ERRORS: tuple[type[Exception], ...] = (
     ValueError,
 )
 
+#: The most rayon threads --workers takes (a larger count is a typo, and overflows the core).
+MAX_WORKERS = 1024
+
 #: The seeds the command line takes (the runs derive further seeds from it by small offsets).
 SEED_MAX = 2**63 - 1
 
@@ -233,7 +236,7 @@ def simulate(scenario_file: Path, out: Path | None, force: bool) -> None:
 @click.argument("spec_file", type=click.Path(dir_okay=False, path_type=Path))
 @click.option(
     "--workers",
-    type=click.IntRange(min=1),
+    type=click.IntRange(min=1, max=MAX_WORKERS),
     default=None,
     help="Rayon threads for a local run (default: the spec's).",
 )

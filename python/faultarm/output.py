@@ -57,6 +57,7 @@ def check_folder(out: str | os.PathLike, *, force: bool, hint: str = "force=True
     target = Path(out)
     if target.exists() and not target.is_dir():
         raise NotADirectoryError(f"{target}: exists and is not a folder")
+    _refuse_a_home(target)
     names: list[str] = []
     if target.is_dir():
         names = _entries(target)
@@ -75,6 +76,22 @@ def check_folder(out: str | os.PathLike, *, force: bool, hint: str = "force=True
     if not os.access(parent, os.W_OK | os.X_OK):
         raise PermissionError(f"{target}: cannot write in {parent}")
     return names
+
+
+def _refuse_a_home(target: Path) -> None:
+    """The output folder is replaced as a whole: never the working folder, the home folder
+    or a folder holding either (``--out .`` once wrote into the working folder)."""
+    real = Path(os.path.realpath(target))
+    homes = {"the working folder": Path.cwd().resolve()}
+    with contextlib.suppress(RuntimeError, KeyError):
+        homes["the home folder"] = Path.home().resolve()
+    for what, home in homes.items():
+        if home == real or home.is_relative_to(real):
+            holds = "is" if home == real else "holds"
+            raise IsADirectoryError(
+                f"{target}: {holds} {what}; the output folder is written as a whole (and "
+                "replaced with --force): give a folder of its own, e.g. out/"
+            )
 
 
 def _resolved(target: Path) -> Path:
