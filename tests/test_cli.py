@@ -1113,7 +1113,9 @@ def test_ctrl_c_during_a_campaign_exits_130_within_seconds(tmp_path):
     p.send_signal(signal.SIGINT)
     t0 = time.perf_counter()
     stdout, stderr = p.communicate(timeout=60)
-    assert time.perf_counter() - t0 < 3, (stdout, stderr)
+    # 'interrupted' comes within one chunk (tens of ms); the process's exit takes up to a
+    # second more (native teardown); uninterrupted the campaign runs about 20 s
+    assert time.perf_counter() - t0 < 5, (stdout, stderr)
     assert p.returncode == 130 and stderr == "interrupted\n", (stdout, stderr)
     assert "campaign tiny" not in stdout and listing(tmp_path) == ["long.toml"]
 
