@@ -64,7 +64,7 @@ def test_example_spec_loads_and_round_trips():
 def test_spec_errors():
     with pytest.raises(ValueError, match="unknown fault model"):
         CampaignSpec(fault_models=("sensor_melt",))
-    with pytest.raises(ValueError, match="unknown keys"):
+    with pytest.raises(ValueError, match=r"key `campaign.sed`: unknown key"):
         CampaignSpec.from_dict({"campaign": {"sed": 1}})
     with pytest.raises(ValueError, match="not before the end"):
         CampaignSpec(duration=0.2, onsets=(0.3,), onsets_by_model={}).scenarios()

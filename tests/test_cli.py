@@ -209,10 +209,13 @@ def test_simulate_writes_the_events_and_the_runs_figures(example, tmp_path):
 
 
 def test_simulate_without_out_writes_nothing(tmp_path):
-    """A short fault-free run (the fault's onset after the horizon): no events printed, and
+    """A short fault-free run (the example without its fault): no events printed, and
     nothing written anywhere without --out."""
     f = tmp_path / "short.toml"
-    f.write_text(EXAMPLE.read_text().replace("t_end_s = 5.0", "t_end_s = 0.2", 1))
+    text = EXAMPLE.read_text().replace("t_end_s = 5.0", "t_end_s = 0.2", 1)
+    # an onset after the end of the run is refused at load: the fault-free run drops the fault
+    text = text[: text.index("[[faults]]")] + text[text.index("[residuals]") :]
+    f.write_text(text)
     res = simulate(Scenario.from_toml(f))
     assert res.detection is None and res.isolation is None
     cwd = tmp_path / "cwd"
@@ -718,7 +721,9 @@ def test_bad_campaign_file_exits_2_and_writes_nothing(tmp_path):
     assert r.exit_code == 2, r.output
     assert len([ln for ln in r.output.splitlines() if ln.strip()]) == 1 and "bogus" in r.output
     assert not out.exists()
-    assert nonblank(r.output)[0].startswith(f"error: {spec}: line 4: unknown keys ['bogus']")
+    assert nonblank(r.output)[0].startswith(
+        f"error: {spec}: line 4: key `campaign.bogus`: unknown key"
+    )
     out.mkdir()
     r = run("campaign", spec, "--out", out)
     assert r.exit_code == 2 and list(out.iterdir()) == []
@@ -744,11 +749,6 @@ def test_campaign_usage_errors_are_one_line(tmp_path, write, args, expect):
     assert not out.exists()
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="KNOWN BUG (python/faultarm/campaign/spec.py, load_campaign_spec): a value of the "
-    "wrong type gives 'must be real number, not str', naming neither the key nor the line",
-)
 def test_campaign_wrong_type_names_the_key(tmp_path):
     spec = tmp_path / "bad.toml"
     spec.write_text(TINY_CAMPAIGN.replace("duration = 1.0", 'duration = "long"'))
@@ -758,12 +758,6 @@ def test_campaign_wrong_type_names_the_key(tmp_path):
     assert f"{spec}: line 5:" in r.output and "duration" in r.output, r.output
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="KNOWN BUG (python/faultarm/campaign/spec.py): a joint the robot does not have is "
-    "accepted by load_campaign_spec and refused only once run_campaign builds the runs, in a "
-    "message naming neither the file nor the key `joints`",
-)
 def test_campaign_joint_out_of_range_names_file_and_key(tmp_path):
     spec = tmp_path / "bad.toml"
     spec.write_text(TINY_CAMPAIGN.replace("joints = [3]", "joints = [9]"))

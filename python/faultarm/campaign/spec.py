@@ -13,10 +13,9 @@ their parameters and nominal magnitudes are those of the registry
 from __future__ import annotations
 
 import math
-import re
 import tomllib
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import MISSING, asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -26,12 +25,351 @@ from faultarm.errors import ScenarioError
 from faultarm.faults import FAULT_MODELS, Fault
 from faultarm.fdi import DETECTION_FAMILIES, THRESHOLD_MARGIN, FDISetup, perturbed_robot
 from faultarm.fmeca import load_fmeca
-from faultarm.robot import Robot
+from faultarm.robot import EMBEDDED, Robot
 from faultarm.simulation import FAMILIES, Residuals
-from faultarm.tomlfile import first_line_of, where
+from faultarm.tomlfile import REQUIRED, FileContext, Key, KeyProblem, check, is_real, read_text
 
 #: Onset times (s) of the default grid.
 DEFAULT_ONSETS: tuple[float, ...] = (0.3, 3.0)
+
+# ------------------------------------------------------------------------------ the keys
+
+
+@dataclass(frozen=True)
+class SpecKey:
+    """One key of a campaign spec file: its section, its declaration (type, unit, range,
+    default: a :class:`~faultarm.tomlfile.Key`) and the :class:`CampaignSpec` field it sets."""
+
+    section: str
+    key: Key
+    field: str
+
+    @property
+    def file_name(self) -> str:
+        return f"{self.section}.{self.key.name}"
+
+
+def _k(section: str, name: str, type_: str, doc: str, unit=None, field_=None, **kw) -> SpecKey:
+    return SpecKey(section, Key(name, type_, doc, unit, REQUIRED, **kw), field_ or name)
+
+
+_POS = {"min": 0, "min_open": True}
+_NONNEG = {"min": 0}
+
+#: Every key of a spec file, section by section (the defaults are :class:`CampaignSpec`'s).
+#: Keys typed ``any`` are checked by :func:`_validate` (a name or angles, a number or off, ...).
+SPEC_KEYS: tuple[SpecKey, ...] = (
+    _k("campaign", "name", "string", "a label"),
+    _k("campaign", "seed", "integer", "master seed of every run and calibration seed", **_NONNEG),
+    _k("campaign", "duration", "number", "length of every run", "s", **_POS),
+    _k("campaign", "repeats", "integer", "noise realisations per cell", min=1),
+    _k("campaign", "fault_free_runs", "integer", "fault-free runs", **_NONNEG),
+    _k("scenario", "robot", "string", "an embedded robot or a robot file, relative to this file"),
+    _k("scenario", "start", "any", "a configuration name or n angles (rad)", "rad"),
+    _k("scenario", "operating_point", "any", "a configuration name or n angles (rad)", "rad"),
+    _k("scenario", "dt", "number", "step, less than the duration", "s", **_POS),
+    _k("scenario", "counts_per_rev", "number", "encoder counts per motor revolution", **_POS),
+    _k("scenario", "noise_counts", "number", "Gaussian noise, in counts", "counts", **_NONNEG),
+    _k(
+        "scenario",
+        "parameter_error",
+        "number",
+        "relative error of the residual generators' model",
+        min=0,
+        max=1,
+        max_open=True,
+    ),
+    _k("scenario", "parameter_error_seed", "integer", "signs of the model error", **_NONNEG),
+    _k("residuals", "nonlinear_observer", "any", 'bandwidth (> 0), or "off"', "rad/s"),
+    _k("residuals", "momentum_gain", "any", 'K_O (> 0), or "off"', "1/s"),
+    _k("residuals", "bank", "any", '[fast (rad/s), slow (rad/s), period (steps)], or "off"'),
+    _k(
+        "residuals",
+        "velocity_source",
+        "string",
+        "velocity of the momentum residual",
+        choices=("nonlinear_observer", "linear_observer"),
+    ),
+    _k("thresholds", "runs", "integer", "calibration runs", field_="calibration_runs", min=1),
+    _k(
+        "thresholds",
+        "duration",
+        "any",
+        "length of the calibration runs (> 0; default: the campaign's)",
+        "s",
+        field_="calibration_duration",
+    ),
+    _k("thresholds", "margin", "number", "factor over the largest fault-free |r|", **_POS),
+    _k("thresholds", "floors", "any", 'family -> a number or "<k> counts"'),
+    _k(
+        "thresholds",
+        "families",
+        "strings",
+        "residual families of the decision",
+        choices=FAMILIES,
+        noun="residual family",
+        nonempty=True,
+        unique=True,
+    ),
+    _k("decision", "hold", "number", "time above the threshold", "s", **_NONNEG),
+    _k("decision", "isolation_window", "number", "time to collect the pattern", "s", **_NONNEG),
+    _k(
+        "faults",
+        "models",
+        "strings",
+        "fault models of the grid",
+        field_="fault_models",
+        choices=tuple(FAULT_MODELS),
+        noun="fault model",
+        unique=True,
+    ),
+    _k("faults", "joints", "integers", "joints of the grid, 1..n", unique=True, min=1),
+    _k(
+        "faults",
+        "onsets",
+        "numbers",
+        "onset times, before the duration",
+        "s",
+        unique=True,
+        **_NONNEG,
+    ),
+    _k("faults", "magnitudes", "any", "fault model -> magnitudes (the model's parameter)"),
+    _k("faults", "onsets_by_model", "any", "fault model -> onset times (s)"),
+    _k("faults", "cells", "any", "explicit [fault model, joint, magnitude] cells"),
+    _k("execution", "threads", "integer", "rayon threads (0: every core)", **_NONNEG),
+    _k("execution", "dask_threads", "integer", "rayon threads per Dask task", min=1),
+    _k("execution", "chunk_size", "integer", "runs per run_batch call", min=1),
+)
+
+#: The sections of a spec file, in order.
+SECTIONS: tuple[str, ...] = tuple(dict.fromkeys(sk.section for sk in SPEC_KEYS))
+_BY_FIELD: dict[str, SpecKey] = {sk.field: sk for sk in SPEC_KEYS}
+_FROM_FILE: dict[tuple[str, str], str] = {(sk.section, sk.key.name): sk.field for sk in SPEC_KEYS}
+
+
+class _Bad(Exception):
+    """What is wrong with the field ``field`` (named in messages as its file key)."""
+
+    def __init__(self, field_: str, msg: str, also: tuple[str, ...] = ()):
+        super().__init__(msg)
+        self.field = field_
+        self.also = also
+        self.msg = msg
+        sk = _BY_FIELD.get(field_)
+        self.name = sk.file_name if sk is not None else field_
+
+
+def _defaults() -> dict[str, Any]:
+    """Every field's default (of :class:`CampaignSpec`, defined below)."""
+    out = {}
+    for f in fields(CampaignSpec):
+        out[f.name] = f.default_factory() if f.default is MISSING else f.default  # type: ignore[misc]
+    return out
+
+
+def _is_off(v: Any) -> bool:
+    """A residual generator switched off: ``"none"``, ``"off"``, false (None in Python)."""
+    return v is None or v is False or (isinstance(v, str) and v in ("none", "off"))
+
+
+def _resolve_robot(name: str, base: Path) -> str:
+    """A robot path relative to the spec file's folder (embedded names stay)."""
+    if name in EMBEDDED or Path(name).expanduser().is_absolute():
+        return name
+    return str(base / Path(name).expanduser())
+
+
+def _numbers(field_: str, v: Any, what: str, **kw) -> tuple[float, ...]:
+    key = Key(field_, "numbers", what, **kw)
+    if not isinstance(v, (list, tuple)):
+        v = [v]
+    try:
+        return check(key, v)
+    except KeyProblem as e:
+        raise _Bad(field_, str(e)) from None
+
+
+def _validate(values: Mapping[str, Any]) -> dict[str, Any]:
+    """Every field checked and normalised (lists as tuples, numbers as floats), then the
+    fields against each other and the robot; :class:`_Bad` naming the field otherwise."""
+    out: dict[str, Any] = {}
+    for f, v in values.items():
+        sk = _BY_FIELD[f]
+        if sk.key.type != "any":
+            try:
+                v = check(sk.key, v)
+            except KeyProblem as e:
+                raise _Bad(f, str(e)) from None
+        out[f] = v
+    get = out.get
+    # the keys typed "any"
+    for f in ("nonlinear_observer", "momentum_gain"):
+        if f in out:
+            v = out[f]
+            out[f] = None if _is_off(v) else _numbers(f, v, "", min=0, min_open=True, length=1)[0]
+    if "bank" in out:
+        b = out["bank"]
+        if _is_off(b):
+            out["bank"] = None
+        else:
+            if not isinstance(b, (list, tuple)) or len(b) != 3:
+                raise _Bad(
+                    "bank",
+                    f'expected [fast (rad/s), slow (rad/s), period (steps)] or "off", got {b!r}',
+                )
+            fast, slow = _numbers("bank", b[:2], "", min=0, min_open=True)
+            try:
+                period = check(Key("period", "integer", min=1), b[2])
+            except KeyProblem as e:
+                raise _Bad("bank", f"period: {e}") from None
+            out["bank"] = (fast, slow, period)
+    if "calibration_duration" in out:
+        v = out["calibration_duration"]
+        if v is None or v == "none" or (is_real(v) and v == 0):
+            out["calibration_duration"] = None
+        else:
+            out["calibration_duration"] = _numbers(
+                "calibration_duration", v, "", min=0, min_open=True, length=1
+            )[0]
+    for f in ("start", "operating_point"):
+        if f in out and not isinstance(out[f], str):
+            out[f] = _numbers(f, out[f], "", unit="rad")
+    if "floors" in out:
+        fl = out["floors"]
+        if not isinstance(fl, Mapping):
+            raise _Bad("floors", f"expected a table family -> floor, got {fl!r}")
+        floors: dict[str, float | str] = {}
+        for fam, v in fl.items():
+            if fam not in FAMILIES:
+                raise _Bad(
+                    "floors", f"unknown residual family {fam!r}; known: {', '.join(FAMILIES)}"
+                )
+            if isinstance(v, str):
+                parts = v.split()
+                ok = len(parts) == 2 and parts[1] in ("count", "counts")
+                try:
+                    ok = ok and math.isfinite(float(parts[0])) and float(parts[0]) >= 0
+                except ValueError:
+                    ok = False
+                if not ok:
+                    raise _Bad("floors", f'{fam}: expected a number or "<k> counts", got {v!r}')
+                floors[fam] = v
+            else:
+                floors[fam] = _numbers("floors", v, "", min=0, length=1)[0]
+        out["floors"] = floors
+    for f in ("magnitudes", "onsets_by_model"):
+        if f in out:
+            m = out[f]
+            if not isinstance(m, Mapping):
+                raise _Bad(f, f"expected a table fault model -> values, got {m!r}")
+            table = {}
+            for kind, v in m.items():
+                if kind not in FAULT_MODELS:
+                    raise _Bad(f, f"unknown fault model {kind!r}; known: {', '.join(FAULT_MODELS)}")
+                if f == "onsets_by_model":
+                    table[kind] = _numbers(f, v, "", min=0, unique=True, nonempty=True)
+                elif kind == "actuator_effectiveness":
+                    table[kind] = _numbers(f, v, "", min=0, max=1, nonempty=True)
+                else:
+                    table[kind] = _numbers(f, v, "", nonempty=True)
+            out[f] = table
+    if out.get("cells") is not None:
+        cells = []
+        raw = out["cells"]
+        if isinstance(raw, (str, bytes, Mapping)) or not isinstance(raw, (list, tuple)):
+            raise _Bad("cells", f"expected a list of [fault model, joint, magnitude], got {raw!r}")
+        for c in raw:
+            if (
+                isinstance(c, (str, bytes, Mapping))
+                or not isinstance(c, (list, tuple))
+                or len(c) != 3
+                or c[0] not in FAULT_MODELS
+            ):
+                raise _Bad("cells", f"expected (fault model, joint, magnitude), got {c!r}")
+            try:
+                j = check(Key("joint", "integer", min=1), c[1])
+                v = check(Key("magnitude", "number"), c[2])
+            except KeyProblem as e:
+                raise _Bad("cells", f"cell {c!r}: {e}") from None
+            cells.append((str(c[0]), j, v))
+        out["cells"] = tuple(cells)
+    # the values against each other
+    duration, dt = get("duration", 5.0), get("dt", 1e-4)
+    if not dt < duration:
+        raise _Bad(
+            "dt", f"must be less than the duration ({duration:g} s), got {dt:g}", ("duration",)
+        )
+    cal = get("calibration_duration")
+    if cal is not None and not dt < cal:
+        raise _Bad(
+            "calibration_duration",
+            f"must be more than the step dt ({dt:g} s), got {cal:g}",
+            ("dt",),
+        )
+    for f in ("onsets", "onsets_by_model"):
+        vals = get(f, {})
+        for t0 in vals if f == "onsets" else [t for v in vals.values() for t in v]:
+            if not t0 < duration:
+                raise _Bad(
+                    f,
+                    f"onset {t0:g} s is not before the end of the run (duration = {duration:g} s)",
+                    ("duration",),
+                )
+    # against the robot
+    if "robot" in out:
+        try:
+            robot = Robot.load(out["robot"])
+        except FileNotFoundError:
+            raise _Bad(
+                "robot",
+                f"unknown robot {out['robot']!r}: not an embedded robot ({', '.join(EMBEDDED)}) and no such file",
+            ) from None
+        except (ValueError, OSError, MemoryError) as e:
+            raise _Bad("robot", str(e)) from None
+        n = robot.n
+        for j in get("joints", ()):
+            if j > n:
+                raise _Bad(
+                    "joints",
+                    f"joint {j} does not exist on the {n}-joint arm {robot.name} (joints are 1..{n})",
+                    ("robot",),
+                )
+        for c in get("cells") or ():
+            if c[1] > n:
+                raise _Bad(
+                    "cells",
+                    f"cell {c}: joint {c[1]} does not exist on the {n}-joint arm {robot.name}",
+                )
+        for f in ("start", "operating_point"):
+            v = get(f)
+            if isinstance(v, str) and v not in robot.configurations:
+                raise _Bad(
+                    f,
+                    f"unknown configuration {v!r}; the robot has {', '.join(robot.configurations) or 'none'}",
+                )
+            if isinstance(v, tuple) and len(v) != n:
+                raise _Bad(f, f"expected {n} angles (rad), one per joint, got {len(v)}")
+    # at least one run
+    if all(f in out for f in ("fault_models", "joints", "repeats", "fault_free_runs")):
+        grid = (
+            len(out["cells"])
+            if out.get("cells") is not None
+            else len(out["fault_models"]) * len(out["joints"])
+        )
+        if grid == 0 and out["fault_free_runs"] == 0:
+            empty = next(
+                (
+                    f
+                    for f in ("cells", "fault_models", "joints")
+                    if out.get(f) is not None and not out[f]
+                ),
+                "fault_free_runs",
+            )
+            raise _Bad(
+                empty,
+                "the campaign has no run: give faults to simulate or fault-free runs (campaign.fault_free_runs)",
+            )
+    return out
 
 
 @dataclass(frozen=True)
@@ -110,92 +448,82 @@ class CampaignSpec:
     chunk_size: int = 16
 
     def __post_init__(self):
-        for k in self.fault_models:
-            if k not in FAULT_MODELS:
-                raise ValueError(
-                    f"campaign spec: fault_models: unknown fault model {k!r}; known: {', '.join(FAULT_MODELS)}"
-                )
-        for c in self.cells or ():
-            if len(c) != 3 or c[0] not in FAULT_MODELS:
-                raise ValueError(
-                    f"campaign spec: cells: expected (fault model, joint, magnitude), got {c!r}"
-                )
-        for k in list(self.magnitudes) + list(self.onsets_by_model):
-            if k not in FAULT_MODELS:
-                raise ValueError(f"campaign spec: unknown fault model {k!r}")
-        for f in self.families:
-            if f not in FAMILIES:
-                raise ValueError(
-                    f"campaign spec: families: unknown residual {f!r}; known: {', '.join(FAMILIES)}"
-                )
-        for name in ("duration", "dt"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0):
-                raise ValueError(f"campaign spec: {name} must be positive, got {v}")
-        if self.repeats < 1 or self.chunk_size < 1 or self.calibration_runs < 1:
-            raise ValueError("campaign spec: repeats, chunk_size and calibration_runs must be >= 1")
-        if self.fault_free_runs < 0:
-            raise ValueError("campaign spec: fault_free_runs must be >= 0")
+        try:
+            norm = _validate({f.name: getattr(self, f.name) for f in fields(self)})
+        except _Bad as e:
+            raise ScenarioError(f"campaign spec: key `{e.name}`: {e.msg}") from None
+        for k, v in norm.items():
+            object.__setattr__(self, k, v)
 
     # -------------------------------------------------------------- reading
     @classmethod
-    def from_dict(cls, d: Mapping[str, Any]) -> CampaignSpec:
+    def from_dict(
+        cls,
+        d: Mapping[str, Any],
+        *,
+        source: str | None = None,
+        text: str = "",
+        base: Path | None = None,
+    ) -> CampaignSpec:
         """From a flat dict, or the sectioned structure of a spec file ([campaign], [scenario],
         [residuals], [thresholds], [decision], [faults], [faults.magnitudes],
-        [faults.onsets_by_model], [execution])."""
+        [faults.onsets_by_model], [execution]).
+
+        Every key is checked (:data:`SPEC_KEYS`: type, sign, range, length) before any value
+        is used, then the values against each other and the robot. ``source`` and ``text``
+        (the file's name and text) make the errors name the file and the line; ``base`` is the
+        folder a relative robot path is relative to (default: the working directory).
+
+        Raises
+        ------
+        ScenarioError
+            (a ``ValueError``) naming the file, the line and the key.
+        """
+        ctx = FileContext(source or "campaign spec", text)
+        if not isinstance(d, Mapping):
+            raise ctx.error("", f"a campaign spec is a table of keys, got {type(d).__name__}")
         flat: dict[str, Any] = {}
-        sections = {
-            "campaign",
-            "scenario",
-            "residuals",
-            "thresholds",
-            "decision",
-            "faults",
-            "execution",
-        }
-        renames = {
-            ("thresholds", "runs"): "calibration_runs",
-            ("thresholds", "duration"): "calibration_duration",
-            ("faults", "models"): "fault_models",
-            ("residuals", "bank"): "bank",
-        }
+        located: dict[str, tuple[str | None, str]] = {}
         for k, v in d.items():
-            if k in sections and isinstance(v, Mapping):
+            if k in SECTIONS:
+                if not isinstance(v, Mapping):
+                    raise ctx.error(str(k), f"expected a table [{k}], got {v!r}")
                 for kk, vv in v.items():
-                    flat[renames.get((k, kk), kk)] = vv
+                    f = _FROM_FILE.get((k, kk))
+                    if f is None:
+                        home = next((sk for sk in SPEC_KEYS if sk.key.name == kk), None)
+                        hint = (
+                            f"; `{kk}` belongs in [{home.section}]"
+                            if home is not None
+                            else "; known in ["
+                            + k
+                            + "]: "
+                            + ", ".join(sk.key.name for sk in SPEC_KEYS if sk.section == k)
+                        )
+                        raise ctx.error(str(kk), f"unknown key{hint}", k)
+                    flat[f] = vv
+                    located[f] = (k, kk)
             else:
+                if k not in _BY_FIELD:
+                    raise ctx.error(
+                        str(k),
+                        f"unknown key; known: the sections {', '.join(SECTIONS)}, or the "
+                        "fields of CampaignSpec in a flat dict",
+                    )
                 flat[k] = v
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(flat) - known)
-        if unknown:
-            raise ValueError(f"campaign spec: unknown keys {unknown}; known: {sorted(known)}")
-        tup = lambda x: tuple(x) if isinstance(x, (list, tuple)) else (x,)  # noqa: E731
-        for k in ("fault_models", "joints", "onsets", "families"):
-            if k in flat:
-                flat[k] = tup(flat[k])
-        if "joints" in flat:
-            flat["joints"] = tuple(int(j) for j in flat["joints"])
-        if "onsets" in flat:
-            flat["onsets"] = tuple(float(t) for t in flat["onsets"])
-        for k in ("magnitudes", "onsets_by_model"):
-            if k in flat:
-                flat[k] = {m: tuple(float(x) for x in tup(v)) for m, v in flat[k].items()}
-        for k in ("start", "operating_point"):
-            if isinstance(flat.get(k), list):
-                flat[k] = tuple(float(x) for x in flat[k])
-        if isinstance(flat.get("bank"), list):
-            b = flat["bank"]
-            flat["bank"] = (float(b[0]), float(b[1]), int(b[2]))
-        for k in ("nonlinear_observer", "momentum_gain", "bank"):
-            if flat.get(k) in ("none", "off", False):
-                flat[k] = None
-        if flat.get("calibration_duration") in ("none", 0):
-            flat["calibration_duration"] = None
-        if "floors" in flat:
-            flat["floors"] = dict(flat["floors"])
-        if flat.get("cells") is not None:
-            flat["cells"] = tuple((str(c[0]), int(c[1]), float(c[2])) for c in flat["cells"])
-        return cls(**flat)
+                located[k] = (None, k)
+        if base is not None and isinstance(flat.get("robot"), str):
+            flat["robot"] = _resolve_robot(flat["robot"], base)
+        try:
+            norm = _validate({**_defaults(), **flat})
+        except _Bad as e:
+            given = next((f for f in (e.field, *e.also) if f in located), None)
+            if given is None:  # a default against another default: name the field's own key
+                sk = _BY_FIELD[e.field]
+                raise ctx.error(sk.key.name, e.msg, sk.section) from None
+            section, key = located[given]
+            raise ctx.error(key, e.msg, section) from None
+        return cls(**{k: v for k, v in norm.items() if k in flat})
 
     @classmethod
     def from_fmeca(cls, chart=None, **kw) -> CampaignSpec:
@@ -215,17 +543,20 @@ class CampaignSpec:
 
     @classmethod
     def from_toml(cls, text_or_path: str | Path) -> CampaignSpec:
-        """From TOML text or a path to a spec file."""
+        """From TOML text or a path to a spec file (its robot path relative to the file)."""
         if isinstance(text_or_path, Path) or (
             "\n" not in text_or_path and Path(text_or_path).suffix == ".toml"
         ):
             p = Path(text_or_path)
-            if not p.exists():
-                raise FileNotFoundError(f"{p}: no such campaign spec")
-            text = p.read_text()
+            text = read_text(p, "campaign spec", ScenarioError)
+            source, base = str(p), p.parent
         else:
-            text = text_or_path
-        return cls.from_dict(tomllib.loads(text))
+            text, source, base = text_or_path, "campaign spec", None
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as e:
+            raise ScenarioError(f"{source}: not valid TOML: {e}") from None
+        return cls.from_dict(data, source=source, text=text, base=base)
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-able flat dict (round trip with :meth:`from_dict`)."""
@@ -306,10 +637,6 @@ class CampaignSpec:
         cells = []
         for kind, j, v in grid:
             for t0 in self.onsets_of(kind):
-                if not t0 < self.duration:
-                    raise ValueError(
-                        f"campaign spec: onset {t0} s of {kind} is not before the end of the run ({self.duration} s)"
-                    )
                 for r in range(self.repeats):
                     cells.append((kind, int(j), float(v), t0, r))
         cells += [(None, None, 0.0, math.inf, r) for r in range(self.fault_free_runs)]
@@ -355,22 +682,16 @@ Scenario = CampaignRun
 
 
 def load_campaign_spec(path: str | Path) -> CampaignSpec:
-    """Read a campaign spec file (TOML).
+    """Read a campaign spec file (TOML); a relative robot path is relative to the file.
 
     Raises
     ------
     ScenarioError
-        (a ``ValueError``) naming the file, the line where it can be told, and the key.
+        (a ``ValueError``) naming the file, the line and the key.
+    FileNotFoundError
+        when the file does not exist.
     """
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"{path}: no such campaign file")
-    try:
-        return CampaignSpec.from_toml(path)
-    except ScenarioError:
-        raise
-    except (ValueError, TypeError, KeyError) as e:
-        msg = str(e).removeprefix("campaign spec: ")
-        m = re.search(r"\['(\w+)'", msg) or re.match(r"(\w+)", msg)
-        line = first_line_of(path.read_text(), m.group(1)) if m else None
-        raise ScenarioError(f"{where(path, line)}: {msg}") from None
+    return CampaignSpec.from_toml(path)

@@ -1,7 +1,10 @@
-"""The keys of a scenario file, per table, and their conversions to SI units and radians.
+"""The keys of a scenario file, table by table: each key's type, unit, range, length, default
+and meaning (a :class:`~faultarm.tomlfile.Key`), and the conversions to SI units and radians.
 
 Keys that hold degrees end in ``_deg``; times end in ``_s``. The fault parameter keys come from
-the fault registry (:data:`faultarm.faults.FAULT_MODELS`).
+the fault registry (:data:`faultarm.faults.FAULT_MODELS`). The readers of
+:mod:`faultarm.scenario.tables` check every value against these tables when the file loads;
+:data:`TABLES` lists them all (for the file reference).
 """
 
 from __future__ import annotations
@@ -9,6 +12,7 @@ from __future__ import annotations
 import math
 
 from faultarm.faults import FAULT_MODELS
+from faultarm.tomlfile import REQUIRED, Key
 
 #: Scenario-file parameter key of each fault model, with its conversion to SI/radians.
 FAULT_PARAMETER_KEYS: dict[str, tuple[str, float] | None] = {
@@ -22,32 +26,232 @@ THRESHOLD_KEYS = {
     "momentum_nm": ("momentum", 1.0),
 }
 
-TOP = {
-    "robot",
-    "description",
-    "dt_s",
-    "t_end_s",
-    "record_every",
-    "start",
-    "goals",
-    "controller",
-    "observer",
-    "sensors",
-    "faults",
-    "residuals",
-    "decision",
-    "accommodation",
+#: Largest seed the core takes (an unsigned 64-bit integer).
+MAX_SEED = 2**64 - 1
+
+
+def _table(*keys: Key) -> dict[str, Key]:
+    return {k.name: k for k in keys}
+
+
+def _sub(name: str, doc: str) -> Key:
+    return Key(name, "table", doc, default=None)
+
+
+#: Top level of the file.
+TOP_KEYS = _table(
+    Key(
+        "robot",
+        "string",
+        "an embedded robot (paper5) or a robot file, relative to this file",
+        default="paper5",
+    ),
+    Key("description", "string", "a label for reports", default=""),
+    Key("dt_s", "number", "simulation step", "s", 1e-4, min=0, min_open=True),
+    Key("t_end_s", "number", "horizon, more than dt_s", "s", 5.0, min=0, min_open=True),
+    Key("record_every", "integer", "keep every k-th step in the results", None, 1, min=1),
+    Key(
+        "accommodation",
+        "bool",
+        "lock an isolated faulty joint and continue the task with the others",
+        default=False,
+    ),
+    _sub("start", "the configuration the arm starts from, at rest"),
+    _sub("goals", "[[goals]]: one or more goals, reached one after the other"),
+    _sub("controller", "state-feedback poles"),
+    _sub("observer", "Luenberger observer poles"),
+    _sub("sensors", "the joint encoders"),
+    _sub("faults", "[[faults]]: injected faults"),
+    _sub("residuals", "residual generators"),
+    _sub("decision", "thresholds, hold, arming and isolation window"),
+)
+
+_CONFIGURATION = Key(
+    "configuration", "string", "a configuration named in the robot file", default=None
+)
+_Q_DEG = Key(
+    "q_deg", "numbers", "joint angles, one per joint, inside the limits", "deg", None, length="n"
+)
+
+#: ``[start]``: one of ``configuration`` or ``q_deg`` (default: the robot's ``home``).
+START_KEYS = _table(_CONFIGURATION, _Q_DEG)
+
+#: ``[[goals]]``: one of ``configuration``, ``q_deg`` or ``position_m`` (with pitch and yaw).
+GOAL_KEYS = _table(
+    _CONFIGURATION,
+    _Q_DEG,
+    Key("position_m", "numbers", "end-effector position in the base frame", "m", None, length=3),
+    Key("pitch_deg", "number", "tool pitch q2 + q3 + q4 (with position_m)", "deg", None),
+    Key("yaw_deg", "number", "tool yaw q5 (with position_m)", "deg", None),
+    Key(
+        "hold_s",
+        "number",
+        "how long to hold before the next goal (default: until t_end_s)",
+        "s",
+        math.inf,
+        min=0,
+        min_open=True,
+    ),
+)
+
+#: ``[controller]`` and ``[observer]``.
+POLE_KEYS = _table(
+    Key(
+        "poles",
+        "numbers",
+        "2n poles, each with a negative real part",
+        "1/s",
+        None,
+        max=0,
+        max_open=True,
+        length="2n",
+    ),
+)
+
+#: ``[sensors]``.
+SENSOR_KEYS = _table(
+    Key(
+        "counts_per_rev",
+        "number",
+        "encoder counts per motor revolution",
+        None,
+        4000.0,
+        min=0,
+        min_open=True,
+    ),
+    Key("noise_counts", "number", "Gaussian noise, standard deviation", "counts", 0.5, min=0),
+    Key("seed", "integer", "noise seed", None, 0, min=0, max=MAX_SEED),
+    Key("ideal", "bool", "exact measurements instead (no other key then)", default=False),
+)
+
+_FAULT_PARAMETER_RANGES: dict[str, dict] = {
+    "offset_deg": {"min": -180.0, "max": 180.0},
+    "factor": {"min": 0.0, "max": 1.0},
 }
-GOAL = {"configuration", "q_deg", "position_m", "pitch_deg", "yaw_deg", "hold_s"}
-START = {"configuration", "q_deg"}
-POLES = {"poles"}
-SENSORS = {"counts_per_rev", "noise_counts", "seed", "ideal"}
-RESIDUALS = {
-    "preset",
-    "nonlinear_observer_rad_per_s",
-    "momentum_gain_per_s",
-    "velocity_source",
-    "bank",
+_FAULT_PARAMETER_UNITS = {
+    "offset_deg": "deg",
+    "rate_deg_per_s": "deg/s",
+    "torque_nm": "N m",
+    "voltage_v": "V",
+    "factor": None,
 }
-DECISION = {"thresholds", "hold_s", "arm_time_s", "isolation_window_s"}
-FAULT = {"kind", "joint", "onset_s", "end_s"}
+
+#: ``[[faults]]``: the keys every fault takes; its parameter key in :data:`FAULT_PARAMETERS`.
+FAULT_KEYS = _table(
+    Key(
+        "kind",
+        "string",
+        "the fault model",
+        None,
+        REQUIRED,
+        choices=tuple(FAULT_MODELS),
+        noun="fault kind",
+    ),
+    Key("joint", "integer", "the faulty joint, 1..n", None, REQUIRED, min=1),
+    Key("onset_s", "number", "when the fault starts, before t_end_s", "s", REQUIRED, min=0),
+    Key("end_s", "number", "when it ends, after onset_s (default: never)", "s", math.inf),
+)
+
+#: The parameter key of each fault model that has one, with its range.
+FAULT_PARAMETERS: dict[str, Key] = {
+    kind: Key(
+        pk[0],
+        "number",
+        f"the {FAULT_MODELS[kind].parameter} of {kind}",
+        _FAULT_PARAMETER_UNITS[pk[0]],
+        REQUIRED,
+        **_FAULT_PARAMETER_RANGES.get(pk[0], {}),
+    )
+    for kind, pk in FAULT_PARAMETER_KEYS.items()
+    if pk is not None
+}
+
+#: ``[residuals]``.
+RESIDUAL_KEYS = _table(
+    Key(
+        "preset",
+        "string",
+        "fdi: nonlinear observer, momentum, bank; paper: the paper's residual only",
+        default="fdi",
+        choices=("fdi", "paper"),
+    ),
+    Key(
+        "nonlinear_observer_rad_per_s",
+        "number",
+        "bandwidth of the nonlinear observer",
+        "rad/s",
+        None,
+        min=0,
+        min_open=True,
+    ),
+    Key(
+        "momentum_gain_per_s",
+        "number",
+        "K_O of the momentum residual",
+        "1/s",
+        None,
+        min=0,
+        min_open=True,
+    ),
+    Key(
+        "velocity_source",
+        "string",
+        "velocity of the momentum residual",
+        default=None,
+        choices=("nonlinear_observer", "linear_observer"),
+    ),
+    Key(
+        "bank",
+        "any",
+        "observer bank: [fast bandwidth (rad/s), slow bandwidth (rad/s), period (steps)]",
+        default=None,
+    ),
+)
+#: The three elements of ``bank``.
+BANK_ELEMENTS = (
+    Key("bandwidth", "number", "fast bandwidth", "rad/s", min=0, min_open=True),
+    Key("slow_bandwidth", "number", "slow bandwidth", "rad/s", min=0, min_open=True),
+    Key("period", "integer", "update period", "steps", min=1),
+)
+
+#: ``[decision]``.
+DECISION_KEYS = _table(
+    _sub("thresholds", "per residual: a number for every joint or a list of n numbers"),
+    Key("hold_s", "number", "a residual must stay above its threshold this long", "s", 0.0, min=0),
+    Key("arm_time_s", "number", "decide from this time on, before t_end_s", "s", 0.0, min=0),
+    Key(
+        "isolation_window_s",
+        "number",
+        "time after detection to collect the residual pattern",
+        "s",
+        2e-3,
+        min=0,
+    ),
+)
+
+#: ``[decision.thresholds]``: each a positive number or a list of n positive numbers.
+THRESHOLD_VALUE = Key("threshold", "number", "", None, min=0, min_open=True)
+THRESHOLD_VALUES = Key("threshold", "numbers", "", None, min=0, min_open=True, length="n")
+
+#: Every table of the file: name -> keys.
+TABLES: dict[str, dict[str, Key]] = {
+    "": TOP_KEYS,
+    "start": START_KEYS,
+    "goals": GOAL_KEYS,
+    "controller": POLE_KEYS,
+    "observer": POLE_KEYS,
+    "sensors": SENSOR_KEYS,
+    "faults": {**FAULT_KEYS, **{k.name: k for k in FAULT_PARAMETERS.values()}},
+    "residuals": RESIDUAL_KEYS,
+    "decision": DECISION_KEYS,
+}
+
+# the allowed keys of each table (kept for the readers of 0.1)
+TOP = set(TOP_KEYS)
+GOAL = set(GOAL_KEYS)
+START = set(START_KEYS)
+POLES = set(POLE_KEYS)
+SENSORS = set(SENSOR_KEYS)
+RESIDUALS = set(RESIDUAL_KEYS)
+DECISION = set(DECISION_KEYS)
+FAULT = set(FAULT_KEYS)

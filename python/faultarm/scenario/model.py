@@ -23,6 +23,7 @@ from faultarm.scenario import keys, tables
 from faultarm.scenario.context import _Ctx
 from faultarm.scenario.run import run_goals, run_supervised
 from faultarm.simulation import Decision, Residuals, Sensors, SimulationResult
+from faultarm.tomlfile import read_text
 
 
 @dataclass
@@ -51,11 +52,11 @@ class Scenario:
         path = Path(path)
         if not path.exists():
             raise FileNotFoundError(f"{path}: no such scenario file")
-        text = path.read_text()
+        text = read_text(path, "scenario file", ScenarioError)
         try:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as e:
-            raise ScenarioError(f"{path}: {e}") from None
+            raise ScenarioError(f"{path}: not valid TOML: {e}") from None
         return cls.from_dict(data, source=str(path), text=text, base=path.parent)
 
     @classmethod
@@ -70,24 +71,24 @@ class Scenario:
         """Validate a parsed scenario file (``base``: the folder its paths are relative to)."""
         c = _Ctx(source, text)
         c.check_keys(data, keys.TOP, None)
+        c.data = data
+        top = keys.TOP_KEYS
         robot = tables.read_robot(c, data, base)
-        dt = c.number(data, "dt_s", None, default=1e-4, positive=True)
-        t_end = c.number(data, "t_end_s", None, default=5.0, positive=True)
-        record_every = int(
-            c.number(data, "record_every", None, default=1, positive=True, integer=True)
-        )
+        dt = c.read(data, top["dt_s"])
+        t_end = c.read(data, top["t_end_s"])
+        if not dt < t_end:
+            raise c.error("dt_s", f"must be less than t_end_s = {t_end:g} s, got {dt:g}")
+        record_every = c.read(data, top["record_every"])
         q_start = tables.read_start(c, data, robot)
         goals = tables.read_goals(c, data, robot)
-        cpoles = tables.read_poles(c, data, "controller", DEFAULT_CONTROLLER_POLES)
-        opoles = tables.read_poles(c, data, "observer", DEFAULT_OBSERVER_POLES)
+        cpoles = tables.read_poles(c, data, "controller", DEFAULT_CONTROLLER_POLES, robot.n)
+        opoles = tables.read_poles(c, data, "observer", DEFAULT_OBSERVER_POLES, robot.n)
         sensors = tables.read_sensors(c, data, robot)
-        faults = tables.read_faults(c, data, robot)
+        faults = tables.read_faults(c, data, robot, t_end)
         residuals = tables.read_residuals(c, data)
-        decision = tables.read_decision(c, data, robot.n)
-        acc = data.get("accommodation", False)
-        if not isinstance(acc, bool):
-            raise c.error("accommodation", f"expected true or false, got {acc!r}")
-        desc = data.get("description", "")
+        decision = tables.read_decision(c, data, robot.n, t_end)
+        acc = c.read(data, top["accommodation"])
+        desc = c.read(data, top["description"])
         scen = cls(
             robot=robot,
             q_start=q_start,
@@ -109,11 +110,23 @@ class Scenario:
         return scen
 
     def _check_design(self, c: _Ctx) -> None:
-        """Fail early (as a scenario error) on a design that cannot be done."""
-        try:
-            self.design_for(self.goal_q(self.goals[0]))
-        except DesignError as e:
-            raise c.error("poles", str(e), "controller") from None
+        """Fail early (as a scenario error naming the key to change) on a design that cannot
+        be done at any goal."""
+        for k, goal in enumerate(self.goals):
+            try:
+                self.design_for(self.goal_q(goal))
+            except DesignError as e:
+                msg = str(e)
+                if msg.startswith("controller") or "the controller pole" in msg:
+                    raise c.error("poles", msg, "controller") from None
+                if msg.startswith("observer") or "the observer pole" in msg:
+                    raise c.error("poles", msg, "observer") from None
+                if msg.startswith("dt"):
+                    raise c.error("dt_s", msg) from None
+                key = next(
+                    (q for q in ("configuration", "q_deg", "position_m") if q in c.goal_keys(k)), ""
+                )
+                raise c.error(key, f"no design at this goal: {msg}", "goals", k) from None
 
     def goal_q(self, goal: Goal) -> np.ndarray:
         """Joint configuration of a goal (rad), by the inverse kinematics for task goals."""

@@ -1,6 +1,9 @@
 """The tables of a scenario file, one reader each: robot, start and goals, poles, sensors,
 faults, residuals, decision. Each takes the reading context (for errors naming the file, line
-and key) and the parsed TOML, and returns the library's object for that table."""
+and key) and the parsed TOML, checks every key against its declaration in
+:mod:`faultarm.scenario.keys` (type, sign, range, length) and the values against each other and
+the robot (a joint the arm has, angles inside its limits, an onset inside the run), and returns
+the library's object for that table."""
 
 from __future__ import annotations
 
@@ -10,35 +13,61 @@ from pathlib import Path
 import numpy as np
 
 from faultarm.accommodation import Goal
-from faultarm.errors import ScenarioError
-from faultarm.faults import FAULT_MODELS, Fault
-from faultarm.robot import Robot
+from faultarm.errors import IKError, RobotFileError, ScenarioError
+from faultarm.faults import Fault
+from faultarm.kinematics import solve_or_raise
+from faultarm.robot import EMBEDDED, Robot
 from faultarm.scenario import keys
 from faultarm.scenario.context import _Ctx
 from faultarm.simulation import Decision, Residuals, Sensors
+from faultarm.tomlfile import KeyProblem, check
+
+
+def resolve_path(name: str, base: Path | None) -> Path:
+    """A path key's file: relative to the folder of the file that names it (``base``), or to
+    the working directory when the file has no folder (a dict)."""
+    p = Path(name).expanduser()
+    return p if p.is_absolute() or base is None else base / p
 
 
 def read_robot(c: _Ctx, data: dict, base: Path | None) -> Robot:
-    """``robot``: an embedded name, else a path (relative to the scenario's folder)."""
-    name = data.get("robot", "paper5")
-    if not isinstance(name, str):
-        raise c.error("robot", f"expected a robot name or path, got {name!r}")
-    try:
+    """``robot``: an embedded name, else a path relative to the scenario's folder."""
+    name = c.read(data, keys.TOP_KEYS["robot"])
+    if name in EMBEDDED:
         return Robot.load(name)
-    except FileNotFoundError:
-        p = (base / name) if base is not None else Path(name)
-        if not p.exists():
-            raise c.error(
-                "robot",
-                f"unknown robot {name!r}: not an embedded robot (paper5) and no such file",
-            ) from None
+    p = resolve_path(name, base)
+    if not p.is_file():
+        raise c.error(
+            "robot",
+            f"unknown robot {name!r}: not an embedded robot ({', '.join(EMBEDDED)}) and no "
+            f"such file {str(p)!r}",
+        )
+    try:
         return Robot.load(p)
+    except (RobotFileError, OSError, UnicodeDecodeError) as e:
+        raise c.error("robot", f"robot file {str(p)!r}: {e}") from None
+
+
+def _within_limits(c: _Ctx, robot: Robot, q: np.ndarray, key: str, table: str, index: int) -> None:
+    lo, hi = robot.lower_limits, robot.upper_limits
+    for j in range(robot.n):
+        if not lo[j] - 1e-9 <= q[j] <= hi[j] + 1e-9:
+            raise c.error(
+                key,
+                f"joint {j + 1} at {math.degrees(q[j]):.6g} deg is outside its limits "
+                f"[{math.degrees(lo[j]):g}, {math.degrees(hi[j]):g}] deg",
+                table,
+                index,
+            )
 
 
 def _configuration(c: _Ctx, robot: Robot, d: dict, table: str, index: int = 0) -> np.ndarray | None:
-    """A named ``configuration`` or ``q_deg`` of a table, in radians; None if neither."""
+    """A named ``configuration`` or ``q_deg`` of a table, in radians, inside the joint
+    limits; None if neither."""
+    if "configuration" in d and "q_deg" in d:
+        raise c.error("q_deg", "give `configuration` or `q_deg`, not both", table, index)
     if "configuration" in d:
-        cname = d["configuration"]
+        cname = c.read(d, keys.START_KEYS["configuration"], table, index)
         if cname not in robot.configurations:
             raise c.error(
                 "configuration",
@@ -46,9 +75,13 @@ def _configuration(c: _Ctx, robot: Robot, d: dict, table: str, index: int = 0) -
                 table,
                 index,
             )
-        return robot.configurations[cname].copy()
+        q = robot.configurations[cname].copy()
+        _within_limits(c, robot, q, "configuration", table, index)
+        return q
     if "q_deg" in d:
-        return np.radians(c.vector(d, "q_deg", robot.n, table, index))
+        q = np.radians(c.vector(d, keys.START_KEYS["q_deg"], table, index, robot.n))
+        _within_limits(c, robot, q, "q_deg", table, index)
+        return q
     return None
 
 
@@ -58,104 +91,123 @@ def read_start(c: _Ctx, data: dict, robot: Robot) -> np.ndarray:
     c.check_keys(start, keys.START, "start")
     q_start = _configuration(c, robot, start, "start")
     if q_start is None:
-        raise c.error("start", "give `configuration` or `q_deg`")
+        raise c.error("", "give `configuration` or `q_deg`", "start")
     return q_start
 
 
 def read_goals(c: _Ctx, data: dict, robot: Robot) -> list[Goal]:
     """``[[goals]]``: configurations or positions (with pitch and yaw), each with a hold
-    (default: until the end of the run); named ``goal k`` (0-based)."""
+    (default: until the end of the run); named ``goal k`` (0-based). A configuration must lie
+    inside the joint limits and a position must be reachable inside them."""
     goals_raw = data.get(
         "goals",
         [{"configuration": "operating_point"}] if "operating_point" in robot.configurations else [],
     )
     if not isinstance(goals_raw, list) or not goals_raw:
         raise c.error("goals", "needs at least one [[goals]] table")
+    gk = keys.GOAL_KEYS
     goals = []
     for k, g in enumerate(goals_raw):
         c.check_keys(g, keys.GOAL, "goals", k)
         q = _configuration(c, robot, g, "goals", k)
-        hold = c.number(g, "hold_s", "goals", default=math.inf, positive=True, index=k)
+        hold = c.read(g, gk["hold_s"], "goals", k)
         if q is not None:
+            for extra in ("position_m", "pitch_deg", "yaw_deg"):
+                if extra in g:
+                    raise c.error(
+                        extra, "a goal given as a configuration takes no position", "goals", k
+                    )
             goals.append(Goal.from_configuration(robot, q, hold=hold, name=f"goal {k}"))
         elif "position_m" in g:
-            pos = c.vector(g, "position_m", 3, "goals", k)
-            pitch = (
-                math.radians(c.number(g, "pitch_deg", "goals", index=k))
-                if "pitch_deg" in g
-                else None
-            )
-            yaw = math.radians(c.number(g, "yaw_deg", "goals", index=k)) if "yaw_deg" in g else None
+            pos = c.vector(g, gk["position_m"], "goals", k)
+            pitch = c.read(g, gk["pitch_deg"], "goals", k)
+            yaw = c.read(g, gk["yaw_deg"], "goals", k)
+            pitch = None if pitch is None else math.radians(pitch)
+            yaw = None if yaw is None else math.radians(yaw)
+            try:
+                solve_or_raise(robot, pos, pitch, yaw)
+            except (IKError, ScenarioError, ValueError) as e:
+                raise c.error(
+                    "position_m", f"not reachable inside the joint limits: {e}", "goals", k
+                ) from None
             goals.append(Goal(pos, pitch, yaw, hold=hold, name=f"goal {k}"))
         else:
-            raise c.error("goals", "give `configuration`, `q_deg` or `position_m`", "goals", k)
+            raise c.error("", "give `configuration`, `q_deg` or `position_m`", "goals", k)
     return goals
 
 
-def read_poles(c: _Ctx, data: dict, table: str, default: tuple) -> tuple:
-    """``[controller]`` or ``[observer]``: ``poles`` (1/s), else ``default``."""
+def read_poles(c: _Ctx, data: dict, table: str, default: tuple, n: int | None = None) -> tuple:
+    """``[controller]`` or ``[observer]``: ``poles`` (1/s, 2n of them, each negative), else
+    ``default``."""
     d = data.get(table, {})
     c.check_keys(d, keys.POLES, table)
-    if "poles" not in d:
+    p = c.read(d, keys.POLE_KEYS["poles"], table, n=n)
+    if p is None:
         return default
-    p = d["poles"]
-    if not isinstance(p, list) or not all(isinstance(x, (int, float)) for x in p):
-        raise c.error("poles", "expected a list of numbers (1/s)", table)
-    return tuple(float(x) for x in p)
+    return tuple(p)
 
 
 def read_sensors(c: _Ctx, data: dict, robot: Robot) -> Sensors:
     """``[sensors]``: encoders (counts per revolution, noise in counts, seed) or ideal."""
     s = data.get("sensors", {})
     c.check_keys(s, keys.SENSORS, "sensors")
-    if s.get("ideal", False):
+    sk = keys.SENSOR_KEYS
+    if c.read(s, sk["ideal"], "sensors"):
+        others = sorted(set(s) - {"ideal"})
+        if others:
+            raise c.error(others[0], "ideal sensors take no other key", "sensors")
         return Sensors.ideal(robot)
     return Sensors.encoders(
         robot,
-        counts_per_rev=c.number(s, "counts_per_rev", "sensors", default=4000.0, positive=True),
-        noise_counts=c.number(s, "noise_counts", "sensors", default=0.5),
-        seed=int(c.number(s, "seed", "sensors", default=0, integer=True)),
+        counts_per_rev=c.read(s, sk["counts_per_rev"], "sensors"),
+        noise_counts=c.read(s, sk["noise_counts"], "sensors"),
+        seed=c.read(s, sk["seed"], "sensors"),
     )
 
 
-def read_faults(c: _Ctx, data: dict, robot: Robot) -> list[Fault]:
-    """``[[faults]]``: kind, joint (1..n), onset and end (s), and the model's parameter key."""
+def read_faults(c: _Ctx, data: dict, robot: Robot, t_end: float = math.inf) -> list[Fault]:
+    """``[[faults]]``: kind, joint (1..n), onset (in [0, t_end)) and end (after the onset),
+    and the model's parameter key."""
     n = robot.n
     faults = []
     raw_faults = data.get("faults", [])
     if not isinstance(raw_faults, list):
         raise c.error("faults", "expected [[faults]] tables")
+    fk = keys.FAULT_KEYS
     for k, f in enumerate(raw_faults):
         if not isinstance(f, dict):
-            raise c.error("faults", "expected a table", "faults", k)
-        kind = f.get("kind")
-        if kind not in FAULT_MODELS:
-            raise c.error(
-                "kind",
-                f"unknown fault kind {kind!r}; known: {', '.join(FAULT_MODELS)}",
-                "faults",
-                k,
-            )
-        pk = keys.FAULT_PARAMETER_KEYS[kind]
-        allowed = keys.FAULT | ({pk[0]} if pk else set())
+            raise c.error("", "expected a table", "faults", k)
+        kind = c.read(f, fk["kind"], "faults", k)
+        pkey = keys.FAULT_PARAMETERS.get(kind)
+        allowed = keys.FAULT | ({pkey.name} if pkey else set())
         c.check_keys(f, allowed, "faults", k)
-        joint = f.get("joint")
-        if isinstance(joint, bool) or not isinstance(joint, int):
-            raise c.error("joint", f"expected a joint number 1..{n}, got {joint!r}", "faults", k)
-        if not 1 <= joint <= n:
+        joint = c.read(f, fk["joint"], "faults", k)
+        if joint > n:
             raise c.error(
                 "joint",
                 f"joint {joint} does not exist on the {n}-joint arm {robot.name} (joints are 1..{n})",
                 "faults",
                 k,
             )
-        onset = c.number(f, "onset_s", "faults", index=k)
-        end = c.number(f, "end_s", "faults", default=math.inf, index=k)
-        value = c.number(f, pk[0], "faults", index=k) * pk[1] if pk else 0.0
+        onset = c.read(f, fk["onset_s"], "faults", k)
+        if not onset < t_end:
+            raise c.error(
+                "onset_s",
+                f"must be before the end of the run (t_end_s = {t_end:g} s), got {onset:g}",
+                "faults",
+                k,
+            )
+        end = c.read(f, fk["end_s"], "faults", k) if "end_s" in f else math.inf
+        if not end > onset:
+            raise c.error("end_s", f"must be after onset_s = {onset:g} s, got {end:g}", "faults", k)
+        value = 0.0
+        if pkey is not None:
+            scale = keys.FAULT_PARAMETER_KEYS[kind][1]
+            value = c.read(f, pkey, "faults", k) * scale
         try:
             faults.append(Fault(kind, joint, onset, value, end))
-        except ScenarioError as e:
-            raise c.error("kind", str(e), "faults", k) from None
+        except ScenarioError as e:  # pragma: no cover - every key is checked above
+            raise c.error(pkey.name if pkey else "kind", str(e), "faults", k) from None
     return faults
 
 
@@ -163,34 +215,37 @@ def read_residuals(c: _Ctx, data: dict) -> Residuals:
     """``[residuals]``: a preset (``fdi`` or ``paper``) and its generators' overrides."""
     r = data.get("residuals", {})
     c.check_keys(r, keys.RESIDUALS, "residuals")
-    preset = r.get("preset", "fdi")
-    if preset not in ("fdi", "paper"):
-        raise c.error("preset", f"expected 'fdi' or 'paper', got {preset!r}", "residuals")
+    rk = keys.RESIDUAL_KEYS
+    preset = c.read(r, rk["preset"], "residuals")
     base_res = Residuals.fdi() if preset == "fdi" else Residuals()
-    bank = r.get("bank", base_res.bank)
-    if bank is not None and (not isinstance(bank, (list, tuple)) or len(bank) != 3):
-        raise c.error(
-            "bank",
-            "expected [bandwidth_rad_per_s, slow_bandwidth_rad_per_s, period_steps]",
-            "residuals",
-        )
-    vs = r.get("velocity_source", base_res.velocity_source)
-    if vs not in ("nonlinear_observer", "linear_observer"):
-        raise c.error(
-            "velocity_source",
-            f"expected 'nonlinear_observer' or 'linear_observer', got {vs!r}",
-            "residuals",
-        )
+    bank = base_res.bank
+    if "bank" in r:
+        raw = r["bank"]
+        if not isinstance(raw, list) or len(raw) != 3:
+            raise c.error(
+                "bank",
+                "expected [bandwidth_rad_per_s, slow_bandwidth_rad_per_s, period_steps], "
+                f"got {raw!r}",
+                "residuals",
+            )
+        try:
+            bank = tuple(check(e, x) for e, x in zip(keys.BANK_ELEMENTS, raw, strict=True))
+        except KeyProblem as e:
+            raise c.error("bank", str(e), "residuals") from None
+    vs = c.read(r, rk["velocity_source"], "residuals")
+    nlo = c.read(r, rk["nonlinear_observer_rad_per_s"], "residuals")
+    mg = c.read(r, rk["momentum_gain_per_s"], "residuals")
     return Residuals(
-        nonlinear_observer=r.get("nonlinear_observer_rad_per_s", base_res.nonlinear_observer),
-        momentum_gain=r.get("momentum_gain_per_s", base_res.momentum_gain),
-        velocity_source=vs,
-        bank=None if bank is None else (float(bank[0]), float(bank[1]), int(bank[2])),
+        nonlinear_observer=base_res.nonlinear_observer if nlo is None else nlo,
+        momentum_gain=base_res.momentum_gain if mg is None else mg,
+        velocity_source=base_res.velocity_source if vs is None else vs,
+        bank=bank,
     )
 
 
-def read_decision(c: _Ctx, data: dict, n: int) -> Decision:
-    """``[decision]``: hold, arming and isolation window (s), and ``[decision.thresholds]``."""
+def read_decision(c: _Ctx, data: dict, n: int, t_end: float = math.inf) -> Decision:
+    """``[decision]``: hold, arming (before the end of the run) and isolation window (s), and
+    ``[decision.thresholds]``."""
     dd = data.get("decision", {})
     c.check_keys(dd, keys.DECISION, "decision")
     thr_raw = dd.get("thresholds", {})
@@ -198,19 +253,29 @@ def read_decision(c: _Ctx, data: dict, n: int) -> Decision:
     thresholds = {}
     for key, val in thr_raw.items():
         fam, scale = keys.THRESHOLD_KEYS[key]
-        vals = val if isinstance(val, list) else [val]
-        if not all(
-            isinstance(x, (int, float)) and not isinstance(x, bool) and x > 0 for x in vals
-        ) or len(vals) not in (1, n):
+        try:
+            if isinstance(val, list) and len(val) != 1:
+                vals = check(keys.THRESHOLD_VALUES, val, n)
+            else:
+                vals = (check(keys.THRESHOLD_VALUE, val[0] if isinstance(val, list) else val),)
+        except KeyProblem as e:
             raise c.error(
                 key,
-                f"expected a positive number or {n} positive numbers",
+                f"expected a positive number or {n} positive numbers: {e}",
                 "decision.thresholds",
-            )
+            ) from None
         thresholds[fam] = np.asarray(vals, dtype=float) * scale
+    dk = keys.DECISION_KEYS
+    arm = c.read(dd, dk["arm_time_s"], "decision")
+    if not arm < t_end:
+        raise c.error(
+            "arm_time_s",
+            f"must be before the end of the run (t_end_s = {t_end:g} s), got {arm:g}",
+            "decision",
+        )
     return Decision(
         thresholds=thresholds,
-        hold=c.number(dd, "hold_s", "decision", default=0.0),
-        arm_time=c.number(dd, "arm_time_s", "decision", default=0.0),
-        isolation_window=c.number(dd, "isolation_window_s", "decision", default=2e-3),
+        hold=c.read(dd, dk["hold_s"], "decision"),
+        arm_time=arm,
+        isolation_window=c.read(dd, dk["isolation_window_s"], "decision"),
     )
