@@ -302,3 +302,229 @@ def test_campaign_scores_the_confirmed_isolation():
     run = res.faulty_runs[0]
     assert run["provisional_class"] == "actuator" and run["isolated_class"] == "sensor"
     assert res.records()[0]["isolation_accuracy"] == 1.0
+
+
+# ------------------------------------------------------------------------------ spec checks
+
+TINY = """\
+[campaign]
+name = "tiny"
+seed = 1
+duration = 1.0
+repeats = 1
+fault_free_runs = 2
+
+[scenario]
+robot = "paper5"
+dt = 1e-4
+
+[residuals]
+bank = [200.0, 10.0, 5]
+
+[thresholds]
+runs = 2
+margin = 1.5
+floors = { momentum = 0.05, innovation = "3 counts" }
+families = ["momentum", "innovation"]
+
+[decision]
+hold = 0.0
+
+[faults]
+models = ["amplifier_saturation", "actuator_effectiveness"]
+joints = [3]
+onsets = [0.5]
+
+[faults.magnitudes]
+actuator_effectiveness = [0.3]
+
+[execution]
+threads = 0
+chunk_size = 16
+"""
+
+#: (replaced, replacement, key named, expected in the message); the line named is the
+#: replacement's last line.
+BAD_SPECS = {
+    "duration a string": ("duration = 1.0", 'duration = "x"', "campaign.duration", "expected a real number, got 'x'"),
+    "negative margin": ("margin = 1.5", "margin = -1.5", "thresholds.margin", "positive"),
+    "zero runs": (
+        "fault_free_runs = 2", "fault_free_runs = 0", "faults.models", "no run",
+        [('models = ["amplifier_saturation", "actuator_effectiveness"]', "models = []")], "models =",
+    ),
+    "no joint and no fault-free run": (
+        "fault_free_runs = 2", "fault_free_runs = 0", "faults.joints", "no run", [("joints = [3]", "joints = []")],
+        "joints =",
+    ),
+    "negative threads": ("threads = 0", "threads = -1", "execution.threads", "non-negative"),
+    "fractional repeats": ("repeats = 1", "repeats = 1.5", "campaign.repeats", "expected an integer, got 1.5"),
+    "zero chunk size": ("chunk_size = 16", "chunk_size = 0", "execution.chunk_size", ">= 1"),
+    "zero calibration runs": ("\nruns = 2", "\nruns = 0", "thresholds.runs", ">= 1"),
+    "negative seed": ("seed = 1", "seed = -1", "campaign.seed", "non-negative"),
+    "joint the arm lacks": ("joints = [3]", "joints = [9]", "faults.joints", "joint 9 does not exist on the 5-joint arm"),
+    "joint zero": ("joints = [3]", "joints = [0]", "faults.joints", ">= 1"),
+    "joint repeated": ("joints = [3]", "joints = [3, 3]", "faults.joints", "repeated"),
+    "joints a string": ("joints = [3]", 'joints = "3"', "faults.joints", "expected a list of integers"),
+    "onset before 0": ("onsets = [0.5]", "onsets = [-0.5]", "faults.onsets", "non-negative"),
+    "onset after the end": ("onsets = [0.5]", "onsets = [1.5]", "faults.onsets", "not before the end"),
+    "duration before the onset": (
+        "duration = 1.0", "duration = 0.4", "faults.onsets", "not before the end", (), "onsets =",
+    ),
+    "unknown fault model": (
+        'models = ["amplifier_saturation", "actuator_effectiveness"]', 'models = ["gremlins"]', "faults.models",
+        "unknown fault model 'gremlins'",
+    ),
+    "factor above 1": (
+        "actuator_effectiveness = [0.3]", "actuator_effectiveness = [1.3]", "faults.magnitudes.actuator_effectiveness",
+        "in [0, 1]",
+    ),
+    "magnitude a string": (
+        "actuator_effectiveness = [0.3]", 'actuator_effectiveness = ["x"]', "faults.magnitudes.actuator_effectiveness",
+        "real number",
+    ),
+    "magnitude of an unknown model": (
+        "actuator_effectiveness = [0.3]", "gremlins = [0.3]", "faults.magnitudes.gremlins", "unknown fault model",
+    ),
+    "unknown robot": ('robot = "paper5"', 'robot = "paper9"', "scenario.robot", "paper9': not an embedded robot"),
+    "start of two angles": ('robot = "paper5"', 'robot = "paper5"\nstart = [1.0, 2.0]', "scenario.start", "5 angles"),
+    "start unknown": ('robot = "paper5"', 'robot = "paper5"\nstart = "nowhere"', "scenario.start", "unknown configuration"),
+    "step beyond the duration": ("dt = 1e-4", "dt = 2.0", "scenario.dt", "less than the duration"),
+    "negative step": ("dt = 1e-4", "dt = -1e-4", "scenario.dt", "positive"),
+    "parameter error of 150 %": ('robot = "paper5"', 'robot = "paper5"\nparameter_error = 1.5', "scenario.parameter_error", "in [0, 1)"),
+    "bank period zero": ("bank = [200.0, 10.0, 5]", "bank = [200.0, 10.0, 0]", "residuals.bank", ">= 1"),
+    "bank of two": ("bank = [200.0, 10.0, 5]", "bank = [200.0, 10.0]", "residuals.bank", "expected [fast"),
+    "negative gain": ("bank = [200.0, 10.0, 5]", "momentum_gain = -50.0", "residuals.momentum_gain", "positive"),
+    "gain a string": ("bank = [200.0, 10.0, 5]", 'momentum_gain = "fast"', "residuals.momentum_gain", "real number"),
+    "negative floor": ("momentum = 0.05", "momentum = -0.05", "thresholds.floors.momentum", "non-negative"),
+    "floor in bad counts": ('innovation = "3 counts"', 'innovation = "x counts"', "thresholds.floors.innovation", "<k> counts"),
+    "unknown family": ('families = ["momentum", "innovation"]', 'families = ["gremlin"]', "thresholds.families", "unknown residual family"),
+    "no family": ('families = ["momentum", "innovation"]', "families = []", "thresholds.families", "non-empty"),
+    "negative hold": ("hold = 0.0", "hold = -1.0", "decision.hold", "non-negative"),
+    "key in the wrong section": ("hold = 0.0", "hold = 0.0\ndt = 1e-4", "decision.dt", "belongs in [scenario]"),
+    "unknown key": ("hold = 0.0", "hold = 0.0\nhodl = 1", "decision.hodl", "unknown key"),
+    "name a number": ('name = "tiny"', "name = 3", "campaign.name", "expected a string"),
+}  # fmt: skip
+
+
+def _spec_file(tmp_path, old, new, also=(), line_start=None):
+    """TINY with ``old`` replaced by ``new`` (and the pairs ``also``); the file and the line the
+    message must name: the first starting with ``line_start``, else the replacement's last."""
+    text = TINY
+    for a, b in ((old, new), *also):
+        assert a in text, a
+        text = text.replace(a, b, 1)
+    f = tmp_path / "spec.toml"
+    f.write_text(text)
+    if line_start is not None:
+        return f, next(k for k, ln in enumerate(text.splitlines(), 1) if ln.startswith(line_start))
+    start = text.index(new) + len(new) - len(new.splitlines()[-1])
+    return f, text[:start].count("\n") + 1
+
+
+def test_the_tiny_spec_loads():
+    spec = CampaignSpec.from_toml(TINY)
+    assert spec.joints == (3,) and spec.calibration_runs == 2 and spec.margin == 1.5
+    assert len(spec.scenarios()) == 4
+
+
+@pytest.mark.parametrize("case", sorted(BAD_SPECS))
+def test_bad_spec_file_names_file_line_and_key(tmp_path, case):
+    old, new, key, expect, *also = BAD_SPECS[case]
+    f, line = _spec_file(tmp_path, old, new, *also)
+    with pytest.raises(faultarm.ScenarioError) as e:
+        load_campaign_spec(f)
+    msg = str(e.value)
+    assert "\n" not in msg, msg
+    assert msg.startswith(f"{f}: line {line}: key `{key}`: "), msg
+    assert expect in msg, msg
+
+
+def test_a_spec_robot_path_is_relative_to_the_spec_file(tmp_path, monkeypatch):
+    paper5 = (Path(faultarm.__file__).parent / "models" / "paper5.toml").read_text()
+    for folder, name in (("cwd", "wrong-arm"), ("specs", "right-arm")):
+        (tmp_path / folder).mkdir()
+        (tmp_path / folder / "arm.toml").write_text(
+            paper5.replace('name = "paper5"', f'name = "{name}"', 1)
+        )
+    f = tmp_path / "specs" / "spec.toml"
+    f.write_text(TINY.replace('robot = "paper5"', 'robot = "arm.toml"'))
+    monkeypatch.chdir(tmp_path / "cwd")
+    spec = load_campaign_spec(f)
+    assert Path(spec.robot) == tmp_path / "specs" / "arm.toml"
+    assert spec.setup().robot.name == "right-arm"
+    (tmp_path / "specs" / "arm.toml").unlink()
+    with pytest.raises(
+        faultarm.ScenarioError, match=r"line 9: key `scenario.robot`: unknown robot"
+    ):
+        load_campaign_spec(f)
+
+
+def test_repeats_of_one_and_a_half_fail_at_load_before_anything_runs(tmp_path, monkeypatch):
+    import faultarm.campaign.execution as ex
+
+    f, _ = _spec_file(tmp_path, "repeats = 1", "repeats = 1.5")
+    monkeypatch.setattr(ex, "calibration_seeds", lambda *a: pytest.fail("calibration ran"))
+    with pytest.raises(faultarm.ScenarioError, match="campaign.repeats"):
+        run_campaign(load_campaign_spec(f), progress=False)
+
+
+@pytest.mark.parametrize(
+    "kw, key, expect",
+    [
+        ({"repeats": 1.5}, "campaign.repeats", "expected an integer"),
+        ({"seed": -1}, "campaign.seed", "non-negative"),
+        ({"joints": (9,)}, "faults.joints", "joint 9 does not exist"),
+        ({"joints": (1 + 0j,)}, "faults.joints", "expected an integer"),
+        ({"duration": "x"}, "campaign.duration", "expected a real number"),
+        ({"duration": float("nan")}, "campaign.duration", "finite"),
+        ({"margin": 1 + 1j}, "thresholds.margin", "real number"),
+        ({"calibration_runs": 0}, "thresholds.runs", ">= 1"),
+        ({"chunk_size": 0}, "execution.chunk_size", ">= 1"),
+        ({"threads": -1}, "execution.threads", "non-negative"),
+        ({"onsets": "0.3"}, "faults.onsets", "expected a list"),
+        (
+            {"magnitudes": {"sensor_offset": [float("inf")]}},
+            "faults.magnitudes.sensor_offset",
+            "finite",
+        ),
+        ({"fault_models": (), "fault_free_runs": 0}, "faults.models", "no run"),
+        ({"start": (0.1, 0.2)}, "scenario.start", "5 angles"),
+        ({"floors": {"momentum": "lots"}}, "thresholds.floors.momentum", "<k> counts"),
+        ({"bank": (200.0, 10.0, 2.5)}, "residuals.bank", "period: expected an integer"),
+    ],
+)
+def test_bad_spec_arguments_name_the_key(kw, key, expect):
+    with pytest.raises(faultarm.ScenarioError) as e:
+        CampaignSpec(**kw)
+    msg = str(e.value)
+    assert msg.startswith(f"campaign spec: key `{key}`: ") and expect in msg, msg
+
+
+def test_a_section_that_is_not_a_table_is_refused():
+    with pytest.raises(faultarm.ScenarioError, match=r"key `execution`: expected a table"):
+        CampaignSpec.from_dict({"execution": 3})
+    with pytest.raises(faultarm.ScenarioError, match=r"a campaign spec is a table"):
+        CampaignSpec.from_dict([1, 2])
+
+
+def test_a_self_referencing_spec_dict_is_refused_in_one_line():
+    d: dict = {"campaign": {"name": "x"}}
+    d["campaign"]["magnitudes"] = d
+    with pytest.raises(faultarm.ScenarioError, match=r"key `campaign.magnitudes`: unknown key"):
+        CampaignSpec.from_dict(d)
+    m: dict = {}
+    m["sensor_offset"] = m
+    with pytest.raises(faultarm.ScenarioError, match=r"key `faults.magnitudes.sensor_offset`"):
+        CampaignSpec(magnitudes=m)
+
+
+def test_spec_lists_become_tuples_and_every_key_is_documented():
+    spec = CampaignSpec(joints=[1, 2], onsets=[0.3], bank=[200, 10, 5])
+    assert spec.joints == (1, 2) and spec.onsets == (0.3,) and spec.bank == (200.0, 10.0, 5)
+    from faultarm.campaign.spec import SPEC_KEYS
+
+    text = EXAMPLE.read_text()
+    for sk in SPEC_KEYS:
+        assert sk.key.doc
+        if sk.key.name != "cells":  # explicit cells come from an FMECA chart
+            assert f"{sk.key.name} =" in text or f"[{sk.section}.{sk.key.name}]" in text, sk

@@ -350,7 +350,15 @@ class FileContext:
         return f"{table}.{key}" if key else table
 
     def line(self, key: str, table: str | None = None, index: int = 0) -> int | None:
-        return line_of(self.text, key.split(".")[0].split("[")[0], table, index)
+        """The line of ``key`` in ``table``; a dotted key (``magnitudes.factor``) is looked up
+        in its subtable (``[faults.magnitudes]``) first, then as an inline table."""
+        head, _, rest = key.partition(".")
+        head = head.split("[")[0]
+        if rest and self.text:
+            sub = f"{table}.{head}" if table else head
+            if line_of(self.text, "", sub, index) is not None:  # the subtable exists
+                return line_of(self.text, rest.split(".")[0], sub, index)
+        return line_of(self.text, head, table, index)
 
     def error(self, key: str, msg: str, table: str | None = None, index: int = 0) -> Exception:
         """The format's error: ``path: line N: key `table.key`: msg``, on one line."""

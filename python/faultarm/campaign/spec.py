@@ -150,13 +150,14 @@ _FROM_FILE: dict[tuple[str, str], str] = {(sk.section, sk.key.name): sk.field fo
 class _Bad(Exception):
     """What is wrong with the field ``field`` (named in messages as its file key)."""
 
-    def __init__(self, field_: str, msg: str, also: tuple[str, ...] = ()):
+    def __init__(self, field_: str, msg: str, also: tuple[str, ...] = (), sub: str | None = None):
         super().__init__(msg)
         self.field = field_
-        self.also = also
+        self.also = also  # other fields to blame when this one was not given
+        self.sub = sub  # the entry of a table-valued key (a fault model, a residual family)
         self.msg = msg
         sk = _BY_FIELD.get(field_)
-        self.name = sk.file_name if sk is not None else field_
+        self.name = (sk.file_name if sk is not None else field_) + (f".{sub}" if sub else "")
 
 
 def _defaults() -> dict[str, Any]:
@@ -179,14 +180,14 @@ def _resolve_robot(name: str, base: Path) -> str:
     return str(base / Path(name).expanduser())
 
 
-def _numbers(field_: str, v: Any, what: str, **kw) -> tuple[float, ...]:
+def _numbers(field_: str, v: Any, what: str, sub: str | None = None, **kw) -> tuple[float, ...]:
     key = Key(field_, "numbers", what, **kw)
     if not isinstance(v, (list, tuple)):
         v = [v]
     try:
         return check(key, v)
     except KeyProblem as e:
-        raise _Bad(field_, str(e)) from None
+        raise _Bad(field_, str(e), sub=sub) from None
 
 
 def _validate(values: Mapping[str, Any]) -> dict[str, Any]:
@@ -252,10 +253,10 @@ def _validate(values: Mapping[str, Any]) -> dict[str, Any]:
                 except ValueError:
                     ok = False
                 if not ok:
-                    raise _Bad("floors", f'{fam}: expected a number or "<k> counts", got {v!r}')
+                    raise _Bad("floors", f'expected a number or "<k> counts", got {v!r}', sub=fam)
                 floors[fam] = v
             else:
-                floors[fam] = _numbers("floors", v, "", min=0, length=1)[0]
+                floors[fam] = _numbers("floors", v, "", fam, min=0, length=1)[0]
         out["floors"] = floors
     for f in ("magnitudes", "onsets_by_model"):
         if f in out:
@@ -265,13 +266,17 @@ def _validate(values: Mapping[str, Any]) -> dict[str, Any]:
             table = {}
             for kind, v in m.items():
                 if kind not in FAULT_MODELS:
-                    raise _Bad(f, f"unknown fault model {kind!r}; known: {', '.join(FAULT_MODELS)}")
+                    raise _Bad(
+                        f,
+                        f"unknown fault model {kind!r}; known: {', '.join(FAULT_MODELS)}",
+                        sub=kind,
+                    )
                 if f == "onsets_by_model":
-                    table[kind] = _numbers(f, v, "", min=0, unique=True, nonempty=True)
+                    table[kind] = _numbers(f, v, "", kind, min=0, unique=True, nonempty=True)
                 elif kind == "actuator_effectiveness":
-                    table[kind] = _numbers(f, v, "", min=0, max=1, nonempty=True)
+                    table[kind] = _numbers(f, v, "", kind, min=0, max=1, nonempty=True)
                 else:
-                    table[kind] = _numbers(f, v, "", nonempty=True)
+                    table[kind] = _numbers(f, v, "", kind, nonempty=True)
             out[f] = table
     if out.get("cells") is not None:
         cells = []
@@ -520,8 +525,11 @@ class CampaignSpec:
             given = next((f for f in (e.field, *e.also) if f in located), None)
             if given is None:  # a default against another default: name the field's own key
                 sk = _BY_FIELD[e.field]
-                raise ctx.error(sk.key.name, e.msg, sk.section) from None
+                sub = f".{e.sub}" if e.sub is not None else ""
+                raise ctx.error(sk.key.name + sub, e.msg, sk.section) from None
             section, key = located[given]
+            if e.sub is not None and given == e.field:
+                key = f"{key}.{e.sub}"
             raise ctx.error(key, e.msg, section) from None
         return cls(**{k: v for k, v in norm.items() if k in flat})
 
