@@ -16,6 +16,7 @@ import faultarm
 from faultarm.design import (
     DEFAULT_CONTROLLER_POLES,
     DEFAULT_OBSERVER_POLES,
+    controllability,
     controllability_form,
     design,
     design_summary,
@@ -450,3 +451,82 @@ def test_rk4_bound_is_the_observer_pole(robot, q_e):
 
 def test_design_error_is_a_value_error():
     assert issubclass(faultarm.DesignError, ValueError)
+
+
+# ------------------------------------------------------------------ controllability, soundly
+
+
+def _with_rotor_inertia(robot, value):
+    d = robot.to_dict()
+    for jt in d["joints"]:
+        jt["motor"]["rotor_inertia"] = value
+    return faultarm.Robot.from_dict(d)
+
+
+@pytest.mark.parametrize("rotor_inertia", [1e-6, 1e-9])
+def test_a_stiff_arm_is_designed(robot, q_e, rotor_inertia):
+    """With tiny rotor inertias the controllability matrix's columns span 16 orders of
+    magnitude (its rank reads 5 < 10); the staircase test sees a controllable pair, and the
+    poles are placed."""
+    stiff = _with_rotor_inertia(robot, rotor_inertia)
+    lin = linearize(stiff, q_e)
+    krylov = np.hstack([np.linalg.matrix_power(lin.A, k) @ lin.B for k in range(10)])
+    assert np.linalg.matrix_rank(krylov) < 10  # the old test's verdict
+    d = design(stiff, q_e)
+    assert_same_poles(d.closed_loop_eigenvalues(), DEFAULT_CONTROLLER_POLES)
+    assert_same_poles(d.observer_eigenvalues(), DEFAULT_OBSERVER_POLES)
+
+
+def _scaled(A, B, s):
+    """The pair in other units: states x' = S x, S = diag(s)."""
+    return A * (s[:, None] / s[None, :]), B * s[:, None]
+
+
+@pytest.mark.parametrize("scale", [1e6, 1e-6])
+@pytest.mark.parametrize("rotor_inertia", [None, 1e-6])
+def test_a_badly_scaled_arm_is_controllable(robot, q_e, scale, rotor_inertia):
+    arm = robot if rotor_inertia is None else _with_rotor_inertia(robot, rotor_inertia)
+    lin = linearize(arm, q_e)
+    s = np.ones(10)
+    s[[0, 3, 6, 9]] = scale
+    A, B = _scaled(lin.A, lin.B, s)
+    c = controllability(A, B)
+    assert c.controllable and c.dimension == 10 and c.uncontrollable_eigenvalues.size == 0
+
+
+def test_an_uncontrollable_pair_is_refused_scaled_or_not():
+    """Two identical modes driven by one input, and a random 8-state pair whose last two
+    states no input reaches, also after an ill-conditioned change of units."""
+    c = controllability(np.diag([-1.0, -1.0]), np.array([[1.0], [1.0]]))
+    assert c.dimension == 1 and np.allclose(c.uncontrollable_eigenvalues, [-1.0])
+    rng = np.random.default_rng(3)
+    A = rng.normal(size=(8, 8))
+    B = rng.normal(size=(8, 2))
+    A[6:, :6] = 0.0
+    B[6:] = 0.0
+    hidden = np.sort_complex(np.linalg.eigvals(A[6:, 6:]))
+    for s in (np.ones(8), 10.0 ** np.array([6, 0, -6, 0, 6, 0, 3, -3])):
+        c = controllability(*_scaled(A, B, s))
+        assert c.dimension == 6, s
+        assert np.allclose(np.sort_complex(c.uncontrollable_eigenvalues), hidden)
+
+
+def test_an_arm_whose_joint_no_sensor_sees_is_refused_with_the_mode(robot, q_e):
+    """Joint 5 is decoupled at q_e: without its encoder, its angle cannot be seen (its
+    velocity can, through joint 1's friction coupling)."""
+    with pytest.raises(faultarm.DesignError) as e:
+        design(robot, q_e, sensors=[0, 1, 2, 3])
+    msg = str(e.value)
+    assert "\n" not in msg
+    assert msg.startswith("(A, C) is not observable with sensors on joints [1, 2, 3, 4]: ")
+    assert "sees 9 of 10 states; the modes at 0 (1/s) cannot be seen" in msg
+
+
+def test_the_uncontrollable_message_names_the_modes():
+    from faultarm.design.controllability import uncontrollable_message
+
+    c = controllability(np.diag([-1.0, -2.0, -3.0]), np.array([[1.0], [1.0], [0.0]]))
+    assert uncontrollable_message(c) == (
+        "(A, B) is not controllable: the staircase form reaches 2 of 3 states; the modes at "
+        "-3 (1/s) cannot be moved"
+    )

@@ -9,6 +9,8 @@ One step of the design per module, imports pointing down this list only:
 * :mod:`~faultarm.design.placement`: :func:`place`, the gain K with eig(A − B K) = poles.
 * :mod:`~faultarm.design.discretization`: :func:`zoh` (exact discretization) and
   :func:`rk4_amplification` (whether an RK4 step of the loop is stable).
+* :mod:`~faultarm.design.controllability`: :func:`controllability`, the staircase test of a
+  pair (A, B) that the design and the observer gate on (sound for stiff, badly scaled models).
 * :mod:`~faultarm.design.canonical`: :func:`controllability_form`, Luenberger's canonical form.
 * :mod:`~faultarm.design.linearization`: :func:`linearize`, eq. 5 at rest, analytically.
 
@@ -19,6 +21,7 @@ More in ``docs/design.md``.
 """
 
 from faultarm.design.canonical import CanonicalForm, controllability_form
+from faultarm.design.controllability import Controllability, controllability
 from faultarm.design.discretization import rk4_amplification, zoh
 from faultarm.design.linearization import Linearization, linearize
 from faultarm.design.observer import observer_gain
@@ -36,8 +39,10 @@ __all__ = [
     "DEFAULT_CONTROLLER_POLES",
     "DEFAULT_OBSERVER_POLES",
     "CanonicalForm",
+    "Controllability",
     "Design",
     "Linearization",
+    "controllability",
     "controllability_form",
     "design",
     "design_summary",

@@ -9,6 +9,7 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 
+from faultarm.design.controllability import controllability, uncontrollable_message
 from faultarm.design.linearization import Linearization
 from faultarm.design.placement import _check_poles, place
 from faultarm.errors import DesignError
@@ -37,20 +38,20 @@ def observer_gain(
     DesignError
         a sensor on a locked joint, an unobservable pair, bad or repeated poles.
     """
-    # imported here: python-control takes 1-2 s to import, and `import faultarm` stays fast
-    import control
-
     m = lin.n_free
     sens = lin.free if sensors is None else np.array(sorted({int(s) for s in sensors}), dtype=int)
     if not np.all(np.isin(sens, lin.free)):
         raise DesignError("sensors: every sensor must belong to a free joint")
     rows = np.searchsorted(lin.free, sens)
     Cs = lin.C[rows]
-    obsv_rank = np.linalg.matrix_rank(control.obsv(lin.A, Cs))
-    if obsv_rank < 2 * m:
+    # observable iff the dual pair (Aᵀ, Cᵀ) is controllable: the same staircase test
+    obs = controllability(lin.A.T, Cs.T)
+    if not obs.controllable:
+        joints = [int(s) + 1 for s in sens]
         raise DesignError(
-            f"(A, C) is not observable with sensors on joints {[int(s) + 1 for s in sens]}: "
-            f"rank {obsv_rank} < {2 * m}"
+            uncontrollable_message(obs, f"(A, C) is not observable with sensors on joints {joints}")
+            .replace("cannot be moved", "cannot be seen")
+            .replace("reaches", "sees")
         )
     p_obs = _check_poles(poles, 2 * m, "observer", len(sens))
     L = place(lin.A.T, Cs.T, p_obs, "observer").T

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from faultarm.design.controllability import controllability, uncontrollable_message
 from faultarm.design.discretization import rk4_amplification, zoh
 from faultarm.design.linearization import Linearization, linearize
 from faultarm.design.observer import observer_gain
@@ -156,12 +157,9 @@ def design(
         controller_poles = DEFAULT_CONTROLLER_POLES[: 2 * m]
     if len(observer_poles) != 2 * m and observer_poles is DEFAULT_OBSERVER_POLES:
         observer_poles = DEFAULT_OBSERVER_POLES[: 2 * m]
-    # imported here: python-control takes 1-2 s to import, and `import faultarm` stays fast
-    import control
-
-    ctrb_rank = np.linalg.matrix_rank(control.ctrb(lin.A, lin.B))
-    if ctrb_rank < 2 * m:
-        raise DesignError(f"(A, B) is not controllable: rank {ctrb_rank} < {2 * m}")
+    ctrb = controllability(lin.A, lin.B)
+    if not ctrb.controllable:
+        raise DesignError(uncontrollable_message(ctrb))
     K = place(lin.A, lin.B, controller_poles, "controller")
     L, sens, p_obs = observer_gain(lin, observer_poles, sensors)
     Cs = lin.C[np.searchsorted(lin.free, sens)]
