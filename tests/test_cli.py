@@ -614,7 +614,8 @@ def test_bad_fmeca_chart_is_one_line_and_writes_nothing(tmp_path):
     r = run("fmeca", "--chart", f, "--out", out)
     assert r.exit_code == 2, r.output
     lines = nonblank(r.output)
-    assert len(lines) == 1 and lines[0].startswith(f"error: {f}: rows[0] "), r.output
+    line = f.read_text().splitlines().index("severity = 11") + 1
+    assert len(lines) == 1 and lines[0].startswith(f"error: {f}: line {line}: rows[0] "), r.output
     assert "severity: expected an integer in 1..10, got 11" in lines[0]
     assert not out.exists()
     r = run("fmeca", "--chart", tmp_path / "none.toml", "--out", out)

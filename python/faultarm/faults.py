@@ -11,9 +11,8 @@ checks it against the core's list.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
-
-import numpy as np
 
 from faultarm import _core
 from faultarm.errors import ScenarioError
@@ -85,6 +84,14 @@ ACTUATOR_FAULTS: tuple[str, ...] = tuple(
 )
 
 
+def _real(x) -> bool:  # a real number, not bool, not complex (faultarm.tomlfile's is_real)
+    return isinstance(x, numbers.Real) and not isinstance(x, bool)
+
+
+def _integer(x) -> bool:  # an integer, not bool, not 1.0
+    return isinstance(x, numbers.Integral) and not isinstance(x, bool)
+
+
 def fault_model(kind: str) -> FaultModel:
     """The registry entry of ``kind``; ScenarioError naming the known kinds otherwise."""
     try:
@@ -120,22 +127,28 @@ class Fault:
     end: float = math.inf
 
     def __post_init__(self):
-        if self.kind not in FAULT_MODELS:
+        if not isinstance(self.kind, str) or self.kind not in FAULT_MODELS:
             raise ScenarioError(
                 f"fault: unknown kind {self.kind!r}; known: {', '.join(FAULT_MODELS)}"
             )
-        if not isinstance(self.joint, (int, np.integer)) or isinstance(self.joint, bool):
+        if not _integer(self.joint):
             raise ScenarioError(
                 f"fault {self.kind}: joint must be an integer (1-based), got {self.joint!r}"
             )
-        for name in ("onset", "value"):
+        object.__setattr__(self, "joint", int(self.joint))
+        where = f"fault {self.kind} on joint {self.joint}"
+        for name in ("onset", "value", "end"):
             v = getattr(self, name)
-            if not np.isfinite(v):
-                raise ScenarioError(
-                    f"fault {self.kind} on joint {self.joint}: {name} must be finite, got {v}"
-                )
+            if not _real(v):
+                raise ScenarioError(f"{where}: {name} must be a real number, got {v!r}")
+            v = float(v)
+            if not (math.isfinite(v) or (name == "end" and v == math.inf)):
+                raise ScenarioError(f"{where}: {name} must be finite, got {v}")
+            object.__setattr__(self, name, v)
+        if self.onset < 0:
+            raise ScenarioError(f"{where}: onset must be a time >= 0 (s), got {self.onset:g}")
         if not self.end > self.onset:
-            raise ScenarioError(f"fault {self.kind} on joint {self.joint}: end must be after onset")
+            raise ScenarioError(f"{where}: end must be after onset")
         if self.kind == "actuator_effectiveness" and not 0.0 <= self.value <= 1.0:
             raise ScenarioError(
                 f"fault actuator_effectiveness on joint {self.joint}: factor must be in [0, 1], got {self.value}"

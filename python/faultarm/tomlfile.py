@@ -323,6 +323,25 @@ def check(key: Key, value: Any, n: int | None = None) -> Any:
     return out
 
 
+def argument(
+    owner: str,
+    name: str,
+    value: Any,
+    type_: str,
+    error_class: type[Exception] = ValueError,
+    n: int | None = None,
+    **kw: Any,
+) -> Any:
+    """An API argument checked like a file key (:func:`check`): ``"owner: name: problem"`` as
+    ``error_class`` otherwise (a string, a complex number, NaN, a wrong length)."""
+    try:
+        return check(Key(name, type_, **kw), value, n)
+    except KeyProblem as e:
+        raise error_class(f"{owner}: {name}: {e}") from None
+    except RecursionError:  # pragma: no cover - a self-referencing container
+        raise error_class(f"{owner}: {name}: a self-referencing container") from None
+
+
 def _array() -> type:
     import numpy as np
 
@@ -411,5 +430,6 @@ __all__ = [
     "is_integer",
     "FileContext",
     "read_text",
+    "argument",
     "MAX_FILE_BYTES",
 ]

@@ -11,6 +11,7 @@ import numpy as np
 from faultarm.errors import ScenarioError
 from faultarm.kinematics import arm_geometry, tool_pitch_yaw
 from faultarm.robot import Robot
+from faultarm.tomlfile import Key, KeyProblem, argument, check, is_real
 
 __all__ = ["Goal", "Task"]
 
@@ -41,27 +42,46 @@ class Goal:
     q: np.ndarray | None = None
 
     def __post_init__(self):
-        p = np.asarray(self.position, dtype=float)
-        if p.shape != (3,) or not np.all(np.isfinite(p)):
-            raise ScenarioError(f"goal {self.name!r}: position must be 3 finite numbers (m)")
-        object.__setattr__(self, "position", p.copy())
+        if not isinstance(self.name, str):
+            raise ScenarioError(f"goal: name must be a string, got {self.name!r}")
+        label = f"goal {self.name!r}"
+        p = argument(label, "position", self.position, "numbers", ScenarioError, length=3, unit="m")
+        object.__setattr__(self, "position", np.array(p))
         for k in ("pitch", "yaw"):
             v = getattr(self, k)
             if v is not None:
-                if not math.isfinite(float(v)):
-                    raise ScenarioError(f"goal {self.name!r}: {k} must be finite (rad)")
-                object.__setattr__(self, k, float(v))
-        if not (self.hold >= 0 and not math.isnan(self.hold)):
-            raise ScenarioError(f"goal {self.name!r}: hold must be a non-negative time (s)")
+                object.__setattr__(
+                    self, k, argument(label, k, v, "number", ScenarioError, unit="rad")
+                )
+        hold = self.hold
+        if not (is_real(hold) and hold == math.inf):
+            hold = argument(label, "hold", hold, "number", ScenarioError, unit="s", min=0)
+        if not hold >= 0:  # pragma: no cover - checked above
+            raise ScenarioError(f"{label}: hold must be a non-negative time (s)")
+        object.__setattr__(self, "hold", float(hold))
         if self.q is not None:
-            q = np.asarray(self.q, dtype=float)
-            if q.ndim != 1 or not np.all(np.isfinite(q)):
-                raise ScenarioError(f"goal {self.name!r}: q must be finite joint angles (rad)")
-            object.__setattr__(self, "q", q.copy())
-        if self.motion_time is not None and not (
-            math.isfinite(self.motion_time) and self.motion_time > 0
-        ):
-            raise ScenarioError(f"goal {self.name!r}: motion_time must be a positive time (s)")
+            q = self.q
+            if isinstance(q, np.ndarray) and q.ndim != 1:
+                raise ScenarioError(
+                    f"{label}: q must be finite joint angles (rad), got shape {q.shape}"
+                )
+            try:
+                q = check(Key("q", "numbers", nonempty=True), q)
+            except KeyProblem as e:
+                raise ScenarioError(f"{label}: q must be finite joint angles (rad): {e}") from None
+            object.__setattr__(self, "q", np.array(q))
+        if self.motion_time is not None:
+            mt = argument(
+                label,
+                "motion_time",
+                self.motion_time,
+                "number",
+                ScenarioError,
+                min=0,
+                min_open=True,
+                unit="s",
+            )
+            object.__setattr__(self, "motion_time", mt)
 
     @classmethod
     def from_configuration(
@@ -69,7 +89,12 @@ class Goal:
     ) -> Goal:
         """The goal (position, pitch, yaw) of the configuration ``q`` (rad), from the FK; the
         configuration is kept as :attr:`q`."""
-        q = np.asarray(q, dtype=float)
+        if not isinstance(robot, Robot):
+            raise ScenarioError(f"Goal.from_configuration: robot must be a Robot, got {robot!r}")
+        label = f"goal {name!r}"
+        q = np.array(
+            argument(label, "q", q, "numbers", ScenarioError, n=robot.n, length="n", unit="rad")
+        )
         pitch = yaw = None
         if arm_geometry(robot) is not None:
             pitch, yaw = tool_pitch_yaw(robot, q)

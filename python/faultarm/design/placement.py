@@ -14,7 +14,12 @@ from faultarm.errors import DesignError
 
 
 def _check_poles(poles: Sequence[complex], count: int, what: str, rank: int) -> np.ndarray:
-    p = np.asarray(poles, dtype=complex)
+    if isinstance(poles, (str, bytes)):
+        raise DesignError(f"{what}: poles must be numbers (1/s), got {poles!r}")
+    try:
+        p = np.asarray(poles, dtype=complex)
+    except (TypeError, ValueError):
+        raise DesignError(f"{what}: poles must be numbers (1/s), got {poles!r}") from None
     if p.shape != (count,):
         raise DesignError(f"{what}: {count} poles are needed, got {p.size}")
     if not np.all(np.isfinite(p)):

@@ -9,6 +9,7 @@ function.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -21,6 +22,7 @@ from faultarm.design.observer import observer_gain
 from faultarm.design.placement import place
 from faultarm.errors import DesignError
 from faultarm.robot import Robot
+from faultarm.tomlfile import argument, is_integer, is_real
 
 #: Default closed-loop poles (1/s) of the state feedback: ten distinct real poles from −7 to
 #: −16, chosen to settle the paper's motion to its operating point about as fast as the paper
@@ -149,8 +151,16 @@ def design(
     DesignError
         uncontrollable or unobservable pair, bad or repeated poles, unstable step.
     """
-    if not (np.isfinite(dt) and dt > 0):
-        raise DesignError(f"dt: must be a positive step size (s), got {dt}")
+    if not isinstance(robot, Robot):
+        raise DesignError(f"design: robot must be a Robot, got {robot!r}")
+    if not (is_real(dt) and math.isfinite(dt) and dt > 0):
+        raise DesignError(f"dt: must be a positive step size (s), got {dt!r}")
+    q_e = np.array(argument("design", "q_e", q_e, "numbers", DesignError, n=robot.n, length="n"))
+    locked = _joints("locked", locked, robot.n)
+    sensors = _joints("sensors", sensors, robot.n)
+    for name, p in (("controller_poles", controller_poles), ("observer_poles", observer_poles)):
+        if isinstance(p, (str, bytes)) or not hasattr(p, "__len__"):
+            raise DesignError(f"design: {name}: expected a list of poles (1/s), got {p!r}")
     lin = linearize(robot, q_e, locked)
     m = lin.n_free
     if len(controller_poles) != 2 * m and controller_poles is DEFAULT_CONTROLLER_POLES:
@@ -188,6 +198,20 @@ def design(
         observer_phi=phi,
         observer_gamma=gamma,
     )
+
+
+def _joints(name: str, joints, n: int) -> list[int] | None:
+    """``locked`` or ``sensors``: None, or distinct 0-based joint indices of an n-joint arm."""
+    if joints is None:
+        return None
+    if isinstance(joints, (str, bytes)) or not hasattr(joints, "__iter__"):
+        raise DesignError(f"design: {name}: expected joint indices (0-based), got {joints!r}")
+    out = []
+    for j in joints:
+        if not is_integer(j):
+            raise DesignError(f"design: {name}: expected joint indices (0-based), got {j!r}")
+        out.append(int(j))
+    return out
 
 
 def settling_time(t: np.ndarray, q: np.ndarray, q_final: np.ndarray, tol: float = 0.02) -> float:

@@ -23,6 +23,7 @@ from faultarm.design import Design, design
 from faultarm.faults import FAULT_MODELS, Fault
 from faultarm.robot import Robot
 from faultarm.simulation import ClosedLoop, Decision, Residuals, Sensors, core_config
+from faultarm.tomlfile import argument
 
 
 @dataclass(frozen=True)
@@ -70,15 +71,35 @@ class FDISetup:
         (a configuration name or angles), move to ``operating_point``, default encoders and
         the FDI residual set."""
         robot = Robot.load() if robot is None else robot
+        if not isinstance(robot, Robot):
+            raise ValueError(f"FDISetup.default: robot must be a Robot, got {robot!r}")
+        owner = "FDISetup.default"
 
-        def conf(c):
-            return (
-                np.array(robot.configurations[c], dtype=float)
-                if isinstance(c, str)
-                else np.asarray(c, dtype=float)
-            )
+        def conf(name, c):
+            if isinstance(c, str):
+                if c not in robot.configurations:
+                    raise ValueError(
+                        f"{owner}: {name}: unknown configuration {c!r}; the robot has "
+                        f"{', '.join(robot.configurations) or 'none'}"
+                    )
+                return np.array(robot.configurations[c], dtype=float)
+            q = argument(owner, name, c, "numbers", n=robot.n, length="n", unit="rad")
+            return np.array(q)
 
-        q0, qe = conf(start), conf(operating_point)
+        q0, qe = conf("start", start), conf("operating_point", operating_point)
+        dt = argument(owner, "dt", dt, "number", min=0, min_open=True, unit="s")
+        counts_per_rev = argument(
+            owner, "counts_per_rev", counts_per_rev, "number", min=0, min_open=True
+        )
+        noise_counts = argument(owner, "noise_counts", noise_counts, "number", min=0)
+        hold = argument(owner, "hold", hold, "number", min=0, unit="s")
+        isolation_window = argument(
+            owner, "isolation_window", isolation_window, "number", min=0, unit="s"
+        )
+        for name, r in (("residuals", residuals), ("residual_model", residual_model)):
+            want = Residuals if name == "residuals" else Robot
+            if r is not None and not isinstance(r, want):
+                raise ValueError(f"{owner}: {name}: expected a {want.__name__} or None, got {r!r}")
         return cls(
             robot=robot,
             design=design(robot, qe, dt=dt),

@@ -21,6 +21,7 @@ import numpy as np
 
 from faultarm.fdi.setup import FDISetup
 from faultarm.simulation import FAMILIES, Decision
+from faultarm.tomlfile import argument
 
 #: Residual families that take part in the decision (the paper's ``luenberger`` residual is
 #: computed and recorded for comparison only).
@@ -71,7 +72,11 @@ def _floor_values(setup: FDISetup, floor: float | str) -> np.ndarray:
     n = setup.n
     if isinstance(floor, str):
         parts = floor.split()
-        if len(parts) != 2 or parts[1] not in ("count", "counts"):
+        try:
+            k = float(parts[0]) if len(parts) == 2 and parts[1] in ("count", "counts") else None
+        except ValueError:
+            k = None
+        if k is None or not (math.isfinite(k) and k >= 0):
             raise ValueError(f"threshold floor {floor!r}: expected a number or '<k> counts'")
         res = np.asarray(setup.sensors.resolution, dtype=float)
         return float(parts[0]) * np.broadcast_to(res, (n,)).astype(float)
@@ -177,8 +182,26 @@ def calibrate_thresholds(
 ) -> Thresholds:
     """Thresholds by the documented rule (module docstring) from ``n_runs`` fault-free runs of
     ``t_end`` seconds from the start configuration, the motion transient included."""
-    if n_runs < 1:
-        raise ValueError("calibrate_thresholds: n_runs must be at least 1")
+    owner = "calibrate_thresholds"
+    if not isinstance(setup, FDISetup):
+        raise ValueError(f"{owner}: setup must be an FDISetup, got {setup!r}")
+    n_runs = argument(owner, "n_runs", n_runs, "integer", min=1)
+    t_end = argument(owner, "t_end", t_end, "number", min=0, min_open=True, unit="s")
+    seed = argument(owner, "seed", seed, "integer", min=0)
+    margin = argument(owner, "margin", margin, "number", min=0, min_open=True)
+    threads = argument(owner, "threads", threads, "integer", min=0)
+    if floors is not None:
+        if not isinstance(floors, Mapping):
+            raise ValueError(f"{owner}: floors: expected a mapping family -> floor, got {floors!r}")
+        for fam, fl in floors.items():
+            if fam not in FAMILIES:
+                raise ValueError(
+                    f"{owner}: floors: unknown residual family {fam!r}; known: {', '.join(FAMILIES)}"
+                )
+            if isinstance(fl, str):
+                _floor_values(setup, fl)
+            else:
+                argument(owner, f"floors[{fam!r}]", fl, "number", min=0)
     seeds = calibration_seeds(seed, n_runs)
     out = setup.run_batch([([], s) for s in seeds], t_end, threads=threads)
     return thresholds_from_peaks(

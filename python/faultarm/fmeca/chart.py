@@ -335,10 +335,12 @@ class FMECAChart:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as e:
             raise FMECAError(f"{source}: not valid TOML: {e}") from None
-        return cls.from_dict(data, source)
+        return cls.from_dict(data, source, text=text)
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any], source: str = "<dict>") -> FMECAChart:
+    def from_dict(
+        cls, data: Mapping[str, Any], source: str = "<dict>", *, text: str = ""
+    ) -> FMECAChart:
         """Validate a chart given as the structure of a chart file (a dict).
 
         Raises
@@ -346,7 +348,7 @@ class FMECAChart:
         FMECAError
             Naming ``source``, the row and the field of the first problem found.
         """
-        parsed = parse_chart(data, source)
+        parsed = parse_chart(data, source, text)
         thr = parsed["occurrence_thresholds_fit"]
         rows = [
             FMECARow(**fields, occurrence=occurrence_rank(fields["rate_fit"], thr))

@@ -52,6 +52,7 @@ from typing import Any
 
 from faultarm.errors import FMECAError
 from faultarm.faults import FAULT_MODELS as _REGISTRY
+from faultarm.tomlfile import line_of, where
 
 # ------------------------------------------------------------------------------- vocabulary
 
@@ -141,8 +142,14 @@ def is_num(x: Any) -> bool:
     return isinstance(x, (int, float)) and not isinstance(x, bool)
 
 
-def parse_chart(data: Mapping[str, Any], source: str) -> dict[str, Any]:
-    """Validate a chart given as the structure of a chart file.
+def _at(source: str, text: str, key: str, table: str | None = None, index: int = 0) -> str:
+    """``source: line N`` of ``key`` (in ``table``'s ``index``-th occurrence), or ``source``."""
+    return where(source, line_of(text, key, table, index) if text else None)
+
+
+def parse_chart(data: Mapping[str, Any], source: str, text: str = "") -> dict[str, Any]:
+    """Validate a chart given as the structure of a chart file (``text``: the file's text, for
+    the line of each error).
 
     Returns the header (``title``, ``robot``, ``description``, ``n_joints``,
     ``occurrence_thresholds_fit``) and ``rows``: one dict of :class:`~faultarm.fmeca.FMECARow`
@@ -154,14 +161,17 @@ def parse_chart(data: Mapping[str, Any], source: str) -> dict[str, Any]:
     unknown = sorted(set(data) - set(_TOP_LEVEL))
     if unknown:
         raise FMECAError(
-            f"{source}: unknown top-level key(s) {unknown}; allowed: {', '.join(_TOP_LEVEL)}"
+            f"{_at(source, text, str(unknown[0]))}: unknown top-level key(s) {unknown}; "
+            f"allowed: {', '.join(_TOP_LEVEL)}"
         )
     n = data.get("n_joints")
     if not (isinstance(n, int) and not isinstance(n, bool) and n >= 1):
-        raise FMECAError(f"{source}: n_joints: required, a positive integer, got {n!r}")
+        raise FMECAError(
+            f"{_at(source, text, 'n_joints')}: n_joints: required, a positive integer, got {n!r}"
+        )
     for k in ("title", "robot", "description"):
         if k in data and not isinstance(data[k], str):
-            raise FMECAError(f"{source}: {k}: expected a string, got {data[k]!r}")
+            raise FMECAError(f"{_at(source, text, k)}: {k}: expected a string, got {data[k]!r}")
     thr = data.get("occurrence_rank_thresholds_fit", OCCURRENCE_THRESHOLDS_FIT)
     if (
         not isinstance(thr, (list, tuple))
@@ -170,21 +180,25 @@ def parse_chart(data: Mapping[str, Any], source: str) -> dict[str, Any]:
         or any(b <= a for a, b in zip(thr, thr[1:], strict=False))
     ):
         raise FMECAError(
-            f"{source}: occurrence_rank_thresholds_fit: expected 9 positive, strictly "
+            f"{_at(source, text, 'occurrence_rank_thresholds_fit')}: "
+            "occurrence_rank_thresholds_fit: expected 9 positive, strictly "
             f"ascending numbers (FIT), got {thr!r}"
         )
     thr = tuple(float(t) for t in thr)
     entries = data.get("rows")
     if not isinstance(entries, list) or not entries:
-        raise FMECAError(f"{source}: rows: required, a non-empty array of tables ([[rows]])")
+        raise FMECAError(
+            f"{_at(source, text, 'rows')}: rows: required, a non-empty array of tables ([[rows]])"
+        )
     rows: list[dict[str, Any]] = []
     ids: dict[str, int] = {}
     for i, entry in enumerate(entries):
-        expanded = _parse_entry(entry, i, n, source)
+        expanded = _parse_entry(entry, i, n, source, text)
         rid = expanded[0]["id"]
         if rid in ids:
             raise FMECAError(
-                f"{source}: rows[{i}] ({_label(entry)}): id: {rid!r} already used by rows[{ids[rid]}]"
+                f"{_at(source, text, 'id', 'rows', i)}: rows[{i}] ({_label(entry)}): id: "
+                f"{rid!r} already used by rows[{ids[rid]}]"
             )
         ids[rid] = i
         rows.extend(expanded)
@@ -204,14 +218,24 @@ def _label(entry: Any) -> str:
     return f"{entry.get('component', '?')} / {entry.get('failure_mode', '?')}"
 
 
-def _parse_entry(entry: Any, i: int, n_joints: int, source: str) -> list[dict[str, Any]]:
-    where = f"{source}: rows[{i}] ({_label(entry)})"
+def _parse_entry(
+    entry: Any, i: int, n_joints: int, source: str, text: str = ""
+) -> list[dict[str, Any]]:
+    row = f"rows[{i}] ({_label(entry)})"
 
     def fail(fld: str, msg: str) -> FMECAError:
-        return FMECAError(f"{where}: {fld}: {msg}")
+        head, _, rest = fld.partition(".")
+        if head == "joint_overrides" and rest:
+            j, _, sub = rest.partition(".")
+            at = _at(source, text, sub or "", f"rows.joint_overrides.{j}", i)
+        else:
+            at = _at(source, text, head, "rows", i)
+        return FMECAError(f"{at}: {row}: {fld}: {msg}")
 
     if not isinstance(entry, Mapping):
-        raise FMECAError(f"{where}: a row is a table, got {type(entry).__name__}")
+        raise FMECAError(
+            f"{_at(source, text, '', 'rows', i)}: {row}: a row is a table, got {type(entry).__name__}"
+        )
     unknown = sorted(set(entry) - set(REQUIRED_FIELDS) - set(OPTIONAL_FIELDS))
     if unknown:
         raise fail(
@@ -280,16 +304,26 @@ def _parse_entry(entry: Any, i: int, n_joints: int, source: str) -> list[dict[st
                 merged.pop("rate_fit", None)
                 merged.pop("rate_per_hour", None)
             merged.update(ov)
-            jwhere = f"{where}, joint {j} (joint_overrides.{j})"
+            jrow = f"{row}, joint {j} (joint_overrides.{j})"
         else:
-            jwhere = where
-        rows.append(_build_row(merged, i, j, jwhere))
+            ov, jrow = {}, row
+
+        def locate(fld: str, j=j, ov=ov) -> str:
+            head = fld.split(".")[0]
+            if head in ov:
+                return _at(source, text, head, f"rows.joint_overrides.{j}", i)
+            return _at(source, text, head, "rows", i)
+
+        rows.append(_build_row(merged, i, j, jrow, locate))
     return rows
 
 
-def _build_row(d: Mapping[str, Any], i: int, joint: int | None, where: str) -> dict[str, Any]:
+def _build_row(
+    d: Mapping[str, Any], i: int, joint: int | None, where: str, locate=None
+) -> dict[str, Any]:
     def fail(fld: str, msg: str) -> FMECAError:
-        return FMECAError(f"{where}: {fld}: {msg}")
+        at = locate(fld) if locate is not None else ""
+        return FMECAError(f"{at}: {where}: {fld}: {msg}" if at else f"{where}: {fld}: {msg}")
 
     for k in REQUIRED_FIELDS:
         if k not in d:
