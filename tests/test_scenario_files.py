@@ -105,7 +105,7 @@ CASES = {
     "end before the onset": ("# end_s = 4.0 ", "end_s = 2.0 ", "faults[0].end_s", "after onset_s"),
     "end at the onset": ("# end_s = 4.0 ", "end_s = 3.0 ", "faults[0].end_s", "after onset_s"),
     "onset a string": ("onset_s = 3.0", 'onset_s = "3"', "faults[0].onset_s", "real number"),
-    "fault with an unknown key": ("onset_s = 3.0\n", "x_s = 1\n", "faults[0].x_s", "unknown key"),
+    "fault with an unknown key": ("onset_s = 3.0 ", "onset_s = 3.0\nx_s = 1 ", "faults[0].x_s", "unknown key"),
     "joint zero": ("joint = 3 ", "joint = 0 ", "faults[0].joint", ">= 1"),
     "joint a boolean": ("joint = 3 ", "joint = true ", "faults[0].joint", "integer"),
     "joint a float": ("joint = 3 ", "joint = 3.0 ", "faults[0].joint", "integer"),
