@@ -385,6 +385,7 @@ BAD_SPECS = {
     "magnitude of an unknown model": (
         "actuator_effectiveness = [0.3]", "gremlins = [0.3]", "faults.magnitudes.gremlins", "unknown fault model",
     ),
+    "robot a device": ('robot = "paper5"', 'robot = "/dev/zero"', "scenario.robot", "not a regular file"),
     "unknown robot": ('robot = "paper5"', 'robot = "paper9"', "scenario.robot", "paper9': not an embedded robot"),
     "start of two angles": ('robot = "paper5"', 'robot = "paper5"\nstart = [1.0, 2.0]', "scenario.start", "5 angles"),
     "start unknown": ('robot = "paper5"', 'robot = "paper5"\nstart = "nowhere"', "scenario.start", "unknown configuration"),

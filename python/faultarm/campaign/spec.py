@@ -322,8 +322,11 @@ def _validate(values: Mapping[str, Any]) -> dict[str, Any]:
                 )
     # against the robot
     if "robot" in out:
+        name = out["robot"]
+        if name not in EMBEDDED and Path(name).exists() and not Path(name).is_file():
+            raise _Bad("robot", f"robot {name!r} is not a regular file (a robot file is TOML text)")
         try:
-            robot = Robot.load(out["robot"])
+            robot = Robot.load(name)
         except FileNotFoundError:
             raise _Bad(
                 "robot",
