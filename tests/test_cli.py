@@ -770,12 +770,14 @@ def test_campaign_joint_out_of_range_names_file_and_key(tmp_path):
 
 # ------------------------------------------------------------------------------ hostile input
 SHORT = EXAMPLE.read_text().replace("t_end_s = 5.0", "t_end_s = 0.2", 1)
+# an onset after the end of the run is refused at load: the short run drops the fault
+SHORT = SHORT[: SHORT.index("[[faults]]")] + SHORT[SHORT.index("[residuals]") :]
 SHORT_FILES = ["events.json", "momentum.png", "residuals.png", "results.npz", "trajectories.png"]
 
 
 @pytest.fixture
 def short(tmp_path):
-    """A 0.2 s run of the example scenario (the fault after the horizon), in its own folder."""
+    """A 0.2 s fault-free run of the example scenario, in its own folder."""
     d = tmp_path / "work"
     d.mkdir()
     f = d / "short.toml"
@@ -966,7 +968,8 @@ def test_a_blowing_up_run_is_one_line_and_writes_nothing(short):
     """A fault torque of 1e300 N m (today: the core's SimulationError once the state is
     infinite; refused when the file loads once magnitudes are checked): exit 2, one line."""
     f = short.parent / "huge.toml"
-    text = SHORT.replace('kind = "amplifier_saturation"', 'kind = "actuator_torque"', 1)
+    text = EXAMPLE.read_text().replace("t_end_s = 5.0", "t_end_s = 0.2", 1)
+    text = text.replace('kind = "amplifier_saturation"', 'kind = "actuator_torque"', 1)
     f.write_text(
         text.replace("voltage_v = 5.0", "torque_nm = 1e300", 1).replace(
             "onset_s = 3.0", "onset_s = 0.1", 1
@@ -1094,7 +1097,9 @@ def test_ctrl_c_while_writing_exits_130_and_leaves_nothing(short, tmp_path, monk
         assert listing(short.parent) == ["short.toml"]
 
 
-LONG_CAMPAIGN = TINY_CAMPAIGN.replace("repeats = 1", "repeats = 300\nchunk_size = 1\nthreads = 1")
+LONG_CAMPAIGN = TINY_CAMPAIGN.replace("repeats = 1", "repeats = 300") + (
+    "[execution]\nchunk_size = 1\nthreads = 1\n"
+)
 
 
 def test_ctrl_c_during_a_campaign_exits_130_within_seconds(tmp_path):
