@@ -2,6 +2,33 @@
 
 use std::fmt;
 
+/// A number for a message, as Python's `{:g}` writes it: six significant digits, the
+/// exponent form outside 1e-4..1e6 (`1e+300`, `0.0001`, `2.5e-07`, `50`).
+pub fn num(x: f64) -> String {
+    if !x.is_finite() || x == 0.0 {
+        return format!("{x}");
+    }
+    let e = x.abs().log10().floor() as i32;
+    if (-4..6).contains(&e) {
+        let s = format!("{:.*}", (5 - e).max(0) as usize, x);
+        let s = if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        };
+        return s;
+    }
+    let s = format!("{x:.5e}");
+    let (m, ex) = s.split_once('e').expect("exponent form");
+    let m = if m.contains('.') {
+        m.trim_end_matches('0').trim_end_matches('.')
+    } else {
+        m
+    };
+    let ex: i32 = ex.parse().expect("an exponent");
+    format!("{m}e{}{:02}", if ex < 0 { '-' } else { '+' }, ex.abs())
+}
+
 /// A robot-description error: where (source, joint, field) and what.
 ///
 /// Display and `Error` are written out rather than derived with `thiserror`: it would take the
@@ -36,3 +63,25 @@ impl fmt::Display for ModelError {
 }
 
 impl std::error::Error for ModelError {}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_are_written_as_python_writes_them_with_g() {
+        for (x, s) in [
+            (1e300, "1e+300"),
+            (1e-4, "0.0001"),
+            (2.5e-7, "2.5e-07"),
+            (50.0, "50"),
+            (1e6, "1e+06"),
+            (123456.7, "123457"),
+            (-0.828427, "-0.828427"),
+            (100.0, "100"),
+            (0.0, "0"),
+        ] {
+            assert_eq!(num(x), s, "{x}");
+        }
+    }
+}

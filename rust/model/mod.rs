@@ -18,7 +18,7 @@ mod validate;
 
 pub use crate::kernel::MAX_JOINTS;
 pub use constants::{KernelJoint, KernelModel};
-pub use error::ModelError;
+pub use error::{num, ModelError};
 pub use spec::{JointSpec, LinkSpec, MotorSpec, RobotSpec};
 
 use nalgebra::{Matrix3, Vector3};
@@ -97,11 +97,19 @@ impl Model {
             e
         };
         let spec: RobotSpec = serde_path_to_error::deserialize(de).map_err(|e| {
-            with_line(path_error(
+            // the message alone (the error's display repeats the line with a snippet of it)
+            // the message alone (the error's display repeats the line with a snippet of it);
+            // the line of the key, else of the error's span
+            let inner = e.inner();
+            let mut err = with_line(path_error(
                 source,
                 e.path().to_string(),
-                e.inner().to_string(),
-            ))
+                inner.message().to_string(),
+            ));
+            if err.line.is_none() {
+                err.line = inner.span().map(|s| text[..s.start].lines().count().max(1));
+            }
+            err
         })?;
         Self::from_spec(spec, source).map_err(with_line)
     }
@@ -177,5 +185,112 @@ mod tests {
         let e = Model::from_toml_str(&bad, "x.toml").unwrap_err();
         assert_eq!(e.joint, Some(1));
         assert!(e.message.contains("unknown field"), "{e}");
+    }
+
+    /// The line of `needle`'s first occurrence after the `k`-th `[[joints]]` (1-based) in `text`.
+    fn line_of(text: &str, joint: usize, needle: &str) -> usize {
+        let mut seen = 0;
+        for (i, l) in text.lines().enumerate() {
+            if l.trim() == "[[joints]]" {
+                seen += 1;
+            }
+            if seen == joint && l.trim_start().starts_with(needle) {
+                return i + 1;
+            }
+        }
+        panic!("{needle} not in joint {joint}")
+    }
+
+    #[test]
+    fn a_list_of_the_wrong_length_is_refused_not_cut() {
+        let bad = PAPER5_TOML.replacen(
+            "limits_deg = [-105.0, 105.0]",
+            "limits_deg = [-105.0, 105.0, 120.0]",
+            1,
+        );
+        assert_ne!(bad, PAPER5_TOML);
+        let e = Model::from_toml_str(&bad, "arm.toml").unwrap_err();
+        let line = line_of(&bad, e.joint.unwrap(), "limits_deg");
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "arm.toml: line {line}: joint {}: field `limits_deg`: expected a list of 2 numbers, got 3",
+                e.joint.unwrap()
+            )
+        );
+        for (from, to, field) in [
+            (
+                "gravity = [0.0, 0.0, -9.81]",
+                "gravity = [0.0, -9.81]",
+                "gravity",
+            ),
+            (
+                "com = [0.0, 0.0, -0.405]",
+                "com = [0.0, 0.0, -0.405, 1.0]",
+                "link.com",
+            ),
+            (
+                "inertia = [[0.4374, 0.0, 0.0], [0.0, 0.4374, 0.0], [0.0, 0.0, 0.0036]]",
+                "inertia = [[0.4374, 0.0, 0.0], [0.0, 0.4374, 0.0, 1.0], [0.0, 0.0, 0.0036]]",
+                "link.inertia",
+            ),
+        ] {
+            let bad = PAPER5_TOML.replacen(from, to, 1);
+            assert_ne!(bad, PAPER5_TOML, "{from}");
+            let e = Model::from_toml_str(&bad, "arm.toml").unwrap_err();
+            assert_eq!(e.field.as_deref(), Some(field), "{e}");
+            assert!(e.line.is_some() && e.message.contains("expected"), "{e}");
+        }
+        // JSON the same
+        let mut spec: serde_json::Value = serde_json::from_str(
+            &Model::from_toml_str(PAPER5_TOML, "p")
+                .unwrap()
+                .to_json_string(),
+        )
+        .unwrap();
+        spec["joints"][2]["limits_deg"] = serde_json::json!([0.0, 1.0, 2.0]);
+        let e = Model::from_json_str(&spec.to_string(), "<dict>").unwrap_err();
+        assert_eq!(
+            (e.joint, e.field.as_deref()),
+            (Some(3), Some("limits_deg")),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn absurd_magnitudes_are_refused_at_load() {
+        let bad = PAPER5_TOML.replacen("r = 0.81", "r = 1e300", 1);
+        let e = Model::from_toml_str(&bad, "arm.toml").unwrap_err();
+        let line = line_of(&bad, 1, "r =");
+        assert_eq!(
+            e.to_string(),
+            format!("arm.toml: line {line}: joint 1: field `r`: must be at most 1000 m in magnitude, got 1e+300")
+        );
+        for (from, to, field) in [
+            ("d = 0.0", "d = -2e3", "d"),
+            ("mass = 8.0", "mass = 1e7", "link.mass"),
+            (
+                "com = [0.0, 0.0, -0.405]",
+                "com = [0.0, 0.0, -1e12]",
+                "link.com",
+            ),
+            (
+                "gear_ratio = 100.0",
+                "gear_ratio = 1e200",
+                "motor.gear_ratio",
+            ),
+            (
+                "gravity = [0.0, 0.0, -9.81]",
+                "gravity = [0.0, 0.0, -1e5]",
+                "gravity",
+            ),
+        ] {
+            let bad = PAPER5_TOML.replacen(from, to, 1);
+            assert_ne!(bad, PAPER5_TOML, "{from}");
+            let e = Model::from_toml_str(&bad, "arm.toml").unwrap_err();
+            assert_eq!(e.field.as_deref(), Some(field), "{e}");
+            assert!(e.message.contains("must be at most"), "{e}");
+            assert!(e.line.is_some(), "{e}");
+        }
     }
 }

@@ -1,11 +1,26 @@
 //! Validation of a robot file: every value finite, limits ordered, masses and motor constants
 //! positive, inertias physically valid; and the conversion to SI units and radians.
 
-use super::error::ModelError;
+use super::error::{num, ModelError};
 use super::spec::RobotSpec;
 use super::{Joint, MAX_JOINTS};
 use crate::mdh::sin_cos_deg;
 use nalgebra::{Matrix3, Vector3};
+
+/// The largest magnitude of a length (m): the MDH offsets `d` and `r` and the centres of
+/// mass. A serial arm is not a kilometre long; beyond this the kinematics' products lose their
+/// meaning long before they overflow.
+pub const MAX_LENGTH: f64 = 1e3;
+/// The largest link mass (kg) and entry of a link inertia (kg m², a tonne-scale link of a
+/// kilometre: 1e6 · 1e3²).
+pub const MAX_MASS: f64 = 1e6;
+pub const MAX_INERTIA: f64 = 1e12;
+/// The largest gravity component (m/s², about 100 g).
+pub const MAX_GRAVITY: f64 = 1e3;
+/// The largest value of each motor constant (rotor inertia, viscous friction, gear ratio,
+/// torque constant, amplifier gain, voltage limit, in their SI units): their products (the
+/// reflected inertia Ia N², up to 1e18) stay far from overflow.
+pub const MAX_MOTOR: f64 = 1e6;
 
 /// The joints of a valid `spec`, in SI units and radians; the first error otherwise, naming
 /// `source`, the joint (1-based) and the field.
@@ -36,6 +51,17 @@ pub(super) fn joints(spec: &RobotSpec, source: &str) -> Result<Vec<Joint>, Model
                 format!("component {k} is not finite ({g})"),
             ));
         }
+        if g.abs() > MAX_GRAVITY {
+            return Err(err(
+                None,
+                "gravity",
+                format!(
+                    "component {k} must be at most {} m/s² in magnitude, got {}",
+                    num(MAX_GRAVITY),
+                    num(*g)
+                ),
+            ));
+        }
     }
     let mut joints = Vec::with_capacity(n);
     for (i, js) in spec.joints.iter().enumerate() {
@@ -64,6 +90,47 @@ pub(super) fn joints(spec: &RobotSpec, source: &str) -> Result<Vec<Joint>, Model
             ("motor.voltage_limit", m.voltage_limit),
         ] {
             finite(field, &[v])?;
+        }
+        // magnitudes: beyond these the dynamics overflow or lose their meaning
+        let at_most = |field: &str, values: &[f64], max: f64, unit: &str| match values
+            .iter()
+            .find(|v| v.abs() > max)
+        {
+            Some(v) => Err(err(
+                j,
+                field,
+                format!(
+                    "must be at most {}{} in magnitude, got {}",
+                    num(max),
+                    if unit.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" {unit}")
+                    },
+                    num(*v)
+                ),
+            )),
+            None => Ok(()),
+        };
+        at_most("d", &[js.d], MAX_LENGTH, "m")?;
+        at_most("r", &[js.r], MAX_LENGTH, "m")?;
+        at_most("link.com", &js.link.com, MAX_LENGTH, "m")?;
+        at_most("link.mass", &[js.link.mass], MAX_MASS, "kg")?;
+        at_most(
+            "link.inertia",
+            &js.link.inertia.concat(),
+            MAX_INERTIA,
+            "kg m²",
+        )?;
+        for (field, v, unit) in [
+            ("motor.rotor_inertia", m.rotor_inertia, "kg m²"),
+            ("motor.viscous_friction", m.viscous_friction, "N m s/rad"),
+            ("motor.gear_ratio", m.gear_ratio, ""),
+            ("motor.torque_constant", m.torque_constant, "N m/A"),
+            ("motor.amplifier_gain", m.amplifier_gain, "A/V"),
+            ("motor.voltage_limit", m.voltage_limit, "V"),
+        ] {
+            at_most(field, &[v], MAX_MOTOR, unit)?;
         }
         let [lo, hi] = js.limits_deg;
         if lo >= hi {
