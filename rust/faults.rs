@@ -107,6 +107,27 @@ impl FaultKind {
         }
     }
 
+    /// The model's parameter, `None` for the models without one.
+    pub fn value(&self) -> Option<f64> {
+        match *self {
+            FaultKind::SensorOffset(x)
+            | FaultKind::SensorDrift(x)
+            | FaultKind::ActuatorTorque(x)
+            | FaultKind::AmplifierSaturation(x)
+            | FaultKind::ActuatorEffectiveness(x) => Some(x),
+            FaultKind::SensorStuck | FaultKind::JointLocked => None,
+        }
+    }
+
+    /// Its entry in [`FAULT_MODELS`].
+    pub fn info(&self) -> &'static FaultModelInfo {
+        let name = self.name();
+        FAULT_MODELS
+            .iter()
+            .find(|m| m.name == name)
+            .expect("every kind is listed")
+    }
+
     pub fn is_sensor(&self) -> bool {
         matches!(
             self,

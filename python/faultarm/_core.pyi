@@ -5,6 +5,10 @@ from typing import Any, final
 import numpy as np
 import numpy.typing as npt
 
+# the core raises the classes of faultarm.errors; these names are aliases of them
+from faultarm.errors import RobotFileError as RobotFileError
+from faultarm.errors import SimulationError as SimulationError
+
 __all__ = [
     "Robot",
     "Simulation",
@@ -18,9 +22,6 @@ __all__ = [
 __version__: str
 
 def fault_kinds() -> list[tuple[str, str, str | None, str | None]]: ...
-
-class RobotFileError(ValueError): ...
-class SimulationError(RuntimeError): ...
 
 _Array = npt.NDArray[np.float64]
 
@@ -94,6 +95,6 @@ def run_batch(
     t_end: float,
     splits: list[float],
     watch_from: float,
-    threads: int = 0,
+    threads: int | None = None,
     residual_robot: Robot | None = None,
 ) -> list[dict[str, Any]]: ...

@@ -1,6 +1,20 @@
-"""Exceptions of faultarm. Each subclasses a built-in, so ``except ValueError`` catches bad input."""
+"""Exceptions of faultarm. Each subclasses a built-in, so ``except ValueError`` catches bad input.
 
-from faultarm._core import RobotFileError, SimulationError
+Every exception of the library is defined here, in Python, the compiled core included (it
+raises these classes: ``faultarm._core.RobotFileError`` and ``SimulationError`` are the same
+objects), so each pickles with its message and reaches the parent of a worker process as
+itself. This module imports nothing of faultarm (the core imports it when it loads).
+"""
+
+
+class RobotFileError(ValueError):
+    """A robot description is invalid; the message names the source, line, joint and field."""
+
+
+class SimulationError(RuntimeError):
+    """A simulation could not start or go on: a run beyond its limits (steps, record memory;
+    the message says how much it would need and how to reduce it), or a run that diverged (the
+    message names the part: the plant, an observer, a residual; the time; the likely cause)."""
 
 
 class IKError(ValueError):

@@ -22,18 +22,48 @@ from typing import Any
 import numpy as np
 
 from faultarm import _core
+from faultarm.errors import RobotFileError
 
 EMBEDDED = ("paper5",)
 
+#: The largest robot file :meth:`Robot.load` reads (bytes): a 7-joint description takes about
+#: 5 kB; a larger file is not a robot description (or a device such as ``/dev/zero``).
+MAX_ROBOT_FILE_BYTES = 1 << 20
+
+
+def as_real(x: Any, name: str) -> np.ndarray:
+    """``x`` as a float64 array, refusing what ``np.asarray(x, dtype=float)`` would cast with a
+    loss or only a warning: complex numbers (their imaginary part would be dropped), strings,
+    objects. Errors name the argument."""
+    if isinstance(x, np.ndarray) and x.dtype == np.float64:
+        return x
+    try:
+        a = np.asarray(x)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: expected real numbers, got {x!r}") from None
+    if a.dtype.kind == "c":
+        raise ValueError(f"{name}: expected real numbers, got complex values ({a.dtype})")
+    if a.dtype.kind not in "biufO":
+        raise ValueError(f"{name}: expected real numbers, got {x!r}")
+    try:
+        # objects (Fractions, Decimals) convert one by one; a complex one is refused here
+        return a.astype(np.float64, copy=False)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: expected real numbers, got {x!r}") from None
+
 
 def _vec(x: Any, name: str, n: int, check_finite: bool = False) -> np.ndarray:
-    """``x`` as a float array of shape (n,); errors name the argument. The core checks
-    finiteness itself (naming the argument), so only pure-Python callers ask for it here."""
+    """``x`` as a float array of shape (n,) (complex refused, see :func:`as_real`); errors name
+    the argument. The core checks finiteness itself (naming the argument), so only pure-Python
+    callers ask for it here."""
     if not (isinstance(x, np.ndarray) and x.dtype == np.float64 and x.shape == (n,)):
-        try:
-            x = np.asarray(x, dtype=float)
-        except (TypeError, ValueError):
-            raise ValueError(f"{name}: expected {n} numbers, got {x!r}") from None
+        if np.iscomplexobj(x):
+            x = as_real(x, name)  # its own message: complex values refused
+        else:
+            try:
+                x = as_real(x, name)
+            except ValueError:
+                raise ValueError(f"{name}: expected {n} numbers, got {x!r}") from None
         if x.shape != (n,):
             raise ValueError(f"{name}: expected shape ({n},), got {x.shape}")
     if check_finite and not np.isfinite(x).all():
@@ -108,7 +138,10 @@ class Robot:
         Raises
         ------
         RobotFileError
-            (a ``ValueError``) naming the file, the joint and the field of the first problem.
+            (a ``ValueError``) naming the file, the joint and the field of the first problem;
+            also for a path that is not a regular file (a folder, a device such as
+            ``/dev/zero``, a pipe), a file larger than ``MAX_ROBOT_FILE_BYTES`` (1 MiB) or
+            not UTF-8 text.
         FileNotFoundError
             when the path does not exist and the name is not an embedded robot.
         """
@@ -121,7 +154,7 @@ class Robot:
             raise FileNotFoundError(
                 f"{key}: no such robot file, and not an embedded robot (embedded: {', '.join(EMBEDDED)})"
             )
-        return cls(_core.Robot.from_toml(path.read_text(), str(path)), str(path))
+        return cls(_core.Robot.from_toml(_read_robot_file(path), str(path)), str(path))
 
     @classmethod
     def from_dict(cls, d: dict[str, Any], source: str = "<dict>") -> Robot:
@@ -134,13 +167,11 @@ class Robot:
                 where = f"joint {int(idx) + 1}: field `{rest.lstrip('.').split('[')[0]}`"
             else:
                 where = f"field `{bad.split('[')[0]}`"
-            raise _core.RobotFileError(f"{source}: {where}: must be finite, got a NaN or infinity")
+            raise RobotFileError(f"{source}: {where}: must be finite, got a NaN or infinity")
         try:
             text = json.dumps(d, allow_nan=False)
         except TypeError as e:
-            raise _core.RobotFileError(
-                f"{source}: not a plain dict of numbers and lists: {e}"
-            ) from None
+            raise RobotFileError(f"{source}: not a plain dict of numbers and lists: {e}") from None
         return cls(_core.Robot.from_json(text, source), source)
 
     def to_dict(self) -> dict[str, Any]:
@@ -255,11 +286,34 @@ class Robot:
         -------
         t : (steps + 1,) time (s); x : (steps + 1, 2n) states, time first.
         """
-        v = np.ascontiguousarray(np.asarray(voltages, dtype=float))
+        v = np.ascontiguousarray(as_real(voltages, "voltages"))
         if v.ndim != 2:
             raise ValueError(f"voltages: expected shape (steps, {self.n}), got {v.shape}")
         x = self._core.simulate_open_loop(_vec(x0, "x0", 2 * self.n), v, float(dt))
         return np.arange(x.shape[0]) * dt, x
+
+
+def _read_robot_file(path: Path) -> str:
+    """The text of the robot file ``path``: a regular file of at most ``MAX_ROBOT_FILE_BYTES``,
+    UTF-8; else a one-line RobotFileError naming it (read with a bound, so a file that grows
+    or a device cannot fill the memory)."""
+    if path.is_dir():
+        raise RobotFileError(f"{path}: Is a directory, not a robot file")
+    if not path.is_file():
+        raise RobotFileError(
+            f"{path}: not a regular file (a device, pipe or socket), not a robot file"
+        )
+    with path.open("rb") as f:
+        data = f.read(MAX_ROBOT_FILE_BYTES + 1)
+    if len(data) > MAX_ROBOT_FILE_BYTES:
+        raise RobotFileError(
+            f"{path}: larger than {MAX_ROBOT_FILE_BYTES // 1024} kB, not a robot description "
+            "(a 7-joint robot file takes about 5 kB)"
+        )
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise RobotFileError(f"{path}: not UTF-8 text (byte {e.start})") from None
 
 
 def _from_json(text: str, source: str) -> Robot:

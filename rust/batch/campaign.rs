@@ -5,7 +5,7 @@ use super::lockstep::{compatible, run_lanes};
 use crate::decision::{Detection, Isolation, FAMILIES};
 use crate::lanes::LANES;
 use crate::model::Model;
-use crate::sim::{Peaks, SimConfig, SimError, Simulation};
+use crate::sim::{Interrupt, LimitEvent, Peaks, RunLimits, SimConfig, SimError, Simulation};
 use rayon::prelude::*;
 
 /// One run of a campaign.
@@ -20,6 +20,8 @@ pub struct Job {
     pub split: f64,
     /// Peaks are taken from this time on (the decision's arm time).
     pub watch_from: f64,
+    /// The run's ceilings (its step count; it keeps no record).
+    pub limits: RunLimits,
 }
 
 #[derive(Clone, Debug)]
@@ -37,12 +39,15 @@ pub struct Summary {
     /// The run started in lockstep with three others (`lockstep::run_lanes`); it may have
     /// finished alone after one of them failed.
     pub lockstep: bool,
+    /// The first time each joint left its limits.
+    pub limit_events: Vec<LimitEvent>,
 }
 
 /// A job's simulation, keeping peaks instead of time series.
 fn start(job: &Job) -> Result<Simulation, SimError> {
     let mut sim = Simulation::new(job.model.clone(), job.cfg.clone(), &job.x0, &job.z0)?;
     sim.peaks = Some(Peaks::new(job.watch_from, job.split));
+    sim.limits = job.limits;
     Ok(sim)
 }
 
@@ -75,19 +80,21 @@ fn summary(mut sim: Simulation, lockstep: bool) -> Summary {
         peak_after,
         t_end: sim.t,
         lockstep,
+        limit_events: std::mem::take(&mut sim.limit_events),
     }
 }
 
-/// Run one job to its end (the decision keeps recording after a detection).
-pub fn run_job(job: &Job) -> Result<Summary, SimError> {
+/// Run one job to its end (the decision keeps recording after a detection), asking
+/// `interrupt` every few milliseconds whether to stop (`SimError::Interrupted`).
+pub fn run_job(job: &Job, interrupt: &dyn Interrupt) -> Result<Summary, SimError> {
     let mut sim = start(job)?;
-    sim.run(job.t_end, false, false)?;
+    sim.run_with(job.t_end, false, false, interrupt)?;
     Ok(summary(sim, false))
 }
 
 /// Run four jobs in lockstep (`lockstep::run_lanes`), or one by one when they cannot be:
 /// the summaries are the same either way.
-fn run_group(jobs: &[Job]) -> Vec<Result<Summary, SimError>> {
+fn run_group(jobs: &[Job], interrupt: &dyn Interrupt) -> Vec<Result<Summary, SimError>> {
     let same_end = jobs
         .iter()
         .all(|j| j.t_end.to_bits() == jobs[0].t_end.to_bits());
@@ -95,7 +102,7 @@ fn run_group(jobs: &[Job]) -> Vec<Result<Summary, SimError>> {
         .then(|| jobs.iter().map(start).collect::<Result<Vec<_>, _>>())
     {
         Some(Ok(sims)) => sims,
-        _ => return jobs.iter().map(run_job).collect(),
+        _ => return jobs.iter().map(|j| run_job(j, interrupt)).collect(),
     };
     let Ok(mut sims) = <[Simulation; LANES]>::try_from(sims) else {
         unreachable!("a group of LANES jobs")
@@ -103,7 +110,7 @@ fn run_group(jobs: &[Job]) -> Vec<Result<Summary, SimError>> {
     let (results, lockstep) = {
         let [a, b, c, d] = &mut sims;
         let lockstep = compatible(&[&mut *a, &mut *b, &mut *c, &mut *d], jobs[0].t_end);
-        (run_lanes([a, b, c, d], jobs[0].t_end), lockstep)
+        (run_lanes([a, b, c, d], jobs[0].t_end, interrupt), lockstep)
     };
     sims.into_iter()
         .zip(results)
@@ -113,8 +120,14 @@ fn run_group(jobs: &[Job]) -> Vec<Result<Summary, SimError>> {
 
 /// Run every job, in parallel on `threads` worker threads (0: rayon's default), four at a
 /// time in lockstep when there are at least four per thread. Jobs keep residual peaks, not
-/// time series, so their `record_every` plays no part.
-pub fn run_batch(jobs: &[Job], threads: usize) -> Vec<Result<Summary, SimError>> {
+/// time series, so their `record_every` plays no part. Every run asks `interrupt` every few
+/// milliseconds whether to stop; once it says so, every run not yet finished stops with
+/// `SimError::Interrupted` (those not started at their first step).
+pub fn run_batch(
+    jobs: &[Job],
+    threads: usize,
+    interrupt: &dyn Interrupt,
+) -> Vec<Result<Summary, SimError>> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -122,9 +135,11 @@ pub fn run_batch(jobs: &[Job], threads: usize) -> Vec<Result<Summary, SimError>>
     pool.install(|| {
         // too few jobs to keep every thread busy with groups of four: one by one
         if jobs.len() < LANES * rayon::current_num_threads() {
-            jobs.par_iter().map(run_job).collect()
+            jobs.par_iter().map(|j| run_job(j, interrupt)).collect()
         } else {
-            jobs.par_chunks(LANES).flat_map_iter(run_group).collect()
+            jobs.par_chunks(LANES)
+                .flat_map_iter(|g| run_group(g, interrupt))
+                .collect()
         }
     })
 }
@@ -206,6 +221,7 @@ mod tests {
             t_end: 0.1,
             split: 0.05,
             watch_from: 0.01,
+            limits: RunLimits::default(),
         }
     }
 
@@ -226,7 +242,7 @@ mod tests {
     #[test]
     fn the_summary_is_the_reduction_of_the_record_split_at_the_onset() {
         let job = job();
-        let summary = run_job(&job).unwrap();
+        let summary = run_job(&job, &crate::sim::Never).unwrap();
         let mut sim =
             Simulation::new(job.model.clone(), job.cfg.clone(), &job.x0, &job.z0).unwrap();
         let (rec, _) = sim.run(job.t_end, false, false).unwrap();

@@ -18,7 +18,7 @@ use crate::lanes::{F64x4, LANES};
 use crate::model::Model;
 use crate::observer::NonlinearObserver;
 use crate::plant;
-use crate::sim::{Record, SimError, Simulation, StepState};
+use crate::sim::{Interrupt, Poll, Record, SimError, Simulation, StepState};
 
 /// Whether `sims` can step together to `t_end`: the same joint count, step, clock and number
 /// of steps left, the same residual generators (nonlinear observer, momentum residual, bank and
@@ -31,6 +31,7 @@ pub fn compatible(sims: &[&mut Simulation], t_end: f64) -> bool {
             && s.cfg.dt.to_bits() == a.cfg.dt.to_bits()
             && s.step == a.step
             && s.t.to_bits() == a.t.to_bits()
+            && s.steps_to(t_end).is_ok()
             && s.steps_to(t_end) == a.steps_to(t_end)
             && s.nlo.is_some() == a.nlo.is_some()
             && s.momentum.is_some() == a.momentum.is_some()
@@ -57,13 +58,18 @@ fn same_twists(a: &Model, b: &Model) -> bool {
 }
 
 /// Run four simulations that keep peaks (`Simulation::peaks`) to `t_end`, without stopping on
-/// events. Each result is what `sim.run(t_end, false, false)` returns for it (the time
-/// series, which these simulations do not keep, aside).
-pub fn run_lanes(mut sims: [&mut Simulation; LANES], t_end: f64) -> [Result<(), SimError>; LANES] {
+/// events. Each result is what `sim.run_with(t_end, false, false, interrupt)` returns for it
+/// (the time series, which these simulations do not keep, aside); an interrupt stops the four
+/// at the same step.
+pub fn run_lanes(
+    mut sims: [&mut Simulation; LANES],
+    t_end: f64,
+    interrupt: &dyn Interrupt,
+) -> [Result<(), SimError>; LANES] {
     if !compatible(&sims, t_end) {
-        return sims.map(|s| s.run(t_end, false, false).map(|_| ()));
+        return sims.map(|s| s.run_with(t_end, false, false, interrupt).map(|_| ()));
     }
-    with_n!(sims[0].n(), N => run_lanes_n::<N>(&mut sims, t_end))
+    with_n!(sims[0].n(), N => run_lanes_n::<N>(&mut sims, t_end, interrupt))
 }
 
 /// Where a step is when the lanes stop: what is left of it for each simulation alone.
@@ -79,6 +85,7 @@ enum Stage {
 fn run_lanes_n<const N: usize>(
     sims: &mut [&mut Simulation; LANES],
     t_end: f64,
+    interrupt: &dyn Interrupt,
 ) -> [Result<(), SimError>; LANES] {
     let plant_km = KernelModel::from_lanes(sims.each_ref().map(|s| s.plant.model.kernel()), F64x4);
     let res_km = KernelModel::from_lanes(
@@ -88,9 +95,13 @@ fn run_lanes_n<const N: usize>(
     let mut data = Data::<F64x4>::with_joints(N);
     let mut recs: [Record; LANES] = Default::default();
     let mut results: [Option<Result<(), SimError>>; LANES] = Default::default();
-    let steps = sims[0].steps_to(t_end);
+    let steps = sims[0].steps_to(t_end).expect("compatible");
     let mut states: [StepState; LANES] = Default::default();
+    let mut poll = Poll::new(interrupt);
     for k in 0..steps {
+        if poll.stop(k as u64) {
+            return sims.each_ref().map(|s| Err(SimError::Interrupted(s.t)));
+        }
         // what a lone run would still take after this step
         let left = steps - k - 1;
         for l in 0..LANES {
@@ -131,7 +142,9 @@ fn run_lanes_n<const N: usize>(
         // finish this step and the run of every simulation still going, each alone
         for l in 0..LANES {
             if results[l].is_none() {
-                results[l] = Some(finish_alone::<N>(sims[l], &states[l], stage, left));
+                results[l] = Some(finish_alone::<N>(
+                    sims[l], &states[l], stage, left, interrupt,
+                ));
             }
         }
         return results.map(|r| r.expect("every lane finished"));
@@ -145,6 +158,7 @@ fn finish_alone<const N: usize>(
     st: &StepState,
     stage: Stage,
     left: usize,
+    interrupt: &dyn Interrupt,
 ) -> Result<(), SimError> {
     match stage {
         Stage::Nlo => {
@@ -157,10 +171,10 @@ fn finish_alone<const N: usize>(
             sim.step_plant::<N>(st)?;
         }
         Stage::Plant => sim.step_plant::<N>(st)?,
-        Stage::Done => return sim.run_steps(left, false, false).map(|_| ()),
+        Stage::Done => return sim.run_steps(left, false, false, interrupt).map(|_| ()),
     }
     sim.step_end::<N>(st)?;
-    sim.run_steps(left, false, false).map(|_| ())
+    sim.run_steps(left, false, false, interrupt).map(|_| ())
 }
 
 /// The momentum residual's terms of four simulations (at their measurements and velocity
@@ -280,7 +294,9 @@ mod tests {
     use crate::faults::{Fault, FaultKind};
     use crate::model::{Model, PAPER5_TOML};
     use crate::observer::LinearObserver;
-    use crate::sim::{Controller, Peaks, ResidualConfig, Sensors, SimConfig, VelocitySource};
+    use crate::sim::{
+        Controller, Never, Peaks, ResidualConfig, Sensors, SimConfig, VelocitySource,
+    };
     use nalgebra::{DMatrix, DVector};
 
     /// Simulation `lane` of a group: a lock (even lanes) or a torque fault of size `big` (lane 1)
@@ -359,10 +375,10 @@ mod tests {
             }],
             residuals: ResidualConfig {
                 model: res_model,
-                nonlinear_observer: Some(vec![nlo_w; n]),
+                nonlinear_observer: Some(vec![50.0; n]),
                 momentum_gain: Some(vec![20.0; n]),
                 velocity_source: src,
-                bank: Some((bank_w, 5.0, 3)),
+                bank: Some((50.0, 5.0, 3)),
             },
             decision: DecisionConfig {
                 thresholds: [
@@ -383,6 +399,17 @@ mod tests {
         let x0: Vec<f64> = q0.iter().cloned().chain([0.0; 5]).collect();
         let mut s = Simulation::new(model, cfg, &x0, &vec![0.0; n]).unwrap();
         s.peaks = Some(Peaks::new(0.01, 0.05));
+        // bandwidths beyond the updates' stability bound (which the configuration refuses)
+        // set afterwards: such observers blow up, which fails their simulation
+        s.cfg.residuals.nonlinear_observer = Some(vec![nlo_w; n]);
+        s.cfg.residuals.bank = Some((bank_w, 5.0, 3));
+        let nlo = s.nlo.as_mut().unwrap();
+        (nlo.l1, nlo.l2) = (vec![2.0 * nlo_w; n], vec![nlo_w * nlo_w; n]);
+        for (k, ob) in s.bank.iter_mut().enumerate() {
+            for i in (0..n).filter(|&i| i != k) {
+                (ob.l1[i], ob.l2[i]) = (2.0 * bank_w, bank_w * bank_w);
+            }
+        }
         s
     }
 
@@ -396,7 +423,7 @@ mod tests {
             panic!()
         };
         assert!(compatible(&[&mut *s0, &mut *s1, &mut *s2, &mut *s3], t_end));
-        let ra = run_lanes([s0, s1, s2, s3], t_end);
+        let ra = run_lanes([s0, s1, s2, s3], t_end, &Never);
         for l in 0..4 {
             let rb = b[l].run(t_end, false, false).map(|_| ());
             assert_eq!(format!("{:?}", ra[l]), format!("{:?}", rb));
@@ -444,9 +471,9 @@ mod tests {
             s
         };
         let (mut a, mut b) = (mk(), mk());
-        let steps = a.steps_to(0.3);
-        let ra = a.run_steps(steps, false, false).unwrap();
-        let rb = b.run_steps_plain(steps, false, false).unwrap();
+        let steps = a.steps_to(0.3).unwrap();
+        let ra = a.run_steps(steps, false, false, &Never).unwrap();
+        let rb = b.run_steps_plain(steps, false, false, &Never).unwrap();
         assert!(ra.0.t.len() > 200 && ra.0.y.iter().any(|&y| y != 0.0));
         assert_eq!(format!("{ra:?}"), format!("{rb:?}"));
         assert_eq!(format!("{:?}", a.x), format!("{:?}", b.x));

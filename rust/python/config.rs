@@ -6,12 +6,14 @@ use crate::decision::{DecisionConfig, Family};
 use crate::faults::{Fault, FaultKind};
 use crate::model::Model;
 use crate::observer::LinearObserver;
-use crate::sim::{Controller, Record, ResidualConfig, Sensors, SimConfig, VelocitySource};
+use crate::sim::{
+    Controller, Record, ResidualConfig, RunLimits, Sensors, SimConfig, VelocitySource,
+};
 use nalgebra::DVector;
 use numpy::{IntoPyArray, PyReadonlyArray1};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::{PyAnyMethods, PyDict, PyDictMethods, PyList};
+use pyo3::types::{PyAnyMethods, PyBool, PyBoolMethods, PyDict, PyDictMethods, PyInt, PyList};
 
 pub(super) fn controller_from(d: &Bound<'_, PyDict>, n: usize) -> PyResult<Controller> {
     let ctx = "controller";
@@ -156,13 +158,15 @@ pub(super) fn config_from(
         .cast_into()
         .map_err(|_| PyValueError::new_err("decision: expected a dict"))?;
     Ok(SimConfig {
-        dt: req(d, "dt", ctx)?.extract()?,
+        dt: req(d, "dt", ctx)?
+            .extract()
+            .map_err(|_| PyValueError::new_err("dt: expected a number (s)"))?,
         controller: controller_from(&ctrl, n)?,
         observer: observer_from(&obs, n)?,
         sensors: Sensors {
             noise_std: get_vec(&sensors, "noise_std", "sensors", n)?,
             resolution: get_vec(&sensors, "resolution", "sensors", n)?,
-            seed: req(&sensors, "seed", "sensors")?.extract()?,
+            seed: whole(&req(&sensors, "seed", "sensors")?, "sensors.seed", 0)?,
         },
         faults,
         residuals: ResidualConfig {
@@ -173,8 +177,52 @@ pub(super) fn config_from(
             bank,
         },
         decision: decision_from(&dec, n)?,
-        record_every: req(d, "record_every", ctx)?.extract()?,
+        record_every: whole(&req(d, "record_every", ctx)?, "record_every", 1)?
+            .try_into()
+            .map_err(|_| PyValueError::new_err("record_every: too large for this platform"))?,
     })
+}
+
+/// A whole number from `min` to 2⁶⁴ − 1 (a Python int, not a bool), or a ValueError naming
+/// `name` (instead of an OverflowError or TypeError).
+pub(super) fn whole(v: &Bound<'_, PyAny>, name: &str, min: u64) -> PyResult<u64> {
+    let bad = || {
+        PyValueError::new_err(format!(
+            "{name}: must be a whole number from {min} to 2**64 - 1, got {}",
+            v.repr().map_or_else(|_| "?".into(), |r| r.to_string())
+        ))
+    };
+    if v.is_instance_of::<PyBool>() || !v.is_instance_of::<PyInt>() {
+        return Err(bad());
+    }
+    match v.extract::<u64>() {
+        Ok(x) if x >= min => Ok(x),
+        _ => Err(bad()),
+    }
+}
+
+/// The run's ceilings from the optional config keys `max_steps` and `max_record_bytes`
+/// (defaults: `RunLimits::default()`).
+pub(super) fn limits_from(d: &Bound<'_, PyDict>) -> PyResult<RunLimits> {
+    let mut limits = RunLimits::default();
+    if let Some(v) = d.get_item("max_steps")? {
+        limits.max_steps = whole(&v, "max_steps", 1)?;
+    }
+    if let Some(v) = d.get_item("max_record_bytes")? {
+        limits.max_record_bytes = whole(&v, "max_record_bytes", 0)?;
+    }
+    Ok(limits)
+}
+
+/// The optional config key `record` (default true): keep the time series.
+pub(super) fn record_from(d: &Bound<'_, PyDict>) -> PyResult<bool> {
+    match d.get_item("record")? {
+        None => Ok(true),
+        Some(v) => v
+            .cast::<PyBool>()
+            .map(|b| b.is_true())
+            .map_err(|_| PyValueError::new_err("record: expected True or False")),
+    }
 }
 
 pub(super) fn record_to_py<'py>(

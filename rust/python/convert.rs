@@ -53,6 +53,30 @@ pub(crate) fn mat_arg(
     Ok((r, v))
 }
 
+/// Refuse a result `out` of `what` that is not finite (a finite argument too large for the
+/// dynamics' products, such as a velocity of 1e200 rad/s): the error names the argument of
+/// `args` with the largest element (relative to the other arguments' scale).
+pub(crate) fn finite_result(what: &str, out: &[f64], args: &[(&str, &[f64])]) -> PyResult<()> {
+    if out.iter().all(|x| x.is_finite()) {
+        return Ok(());
+    }
+    let mut worst = ("", 0usize, 0.0f64);
+    for (name, v) in args {
+        for (k, x) in v.iter().enumerate() {
+            if x.abs() >= worst.2.abs() {
+                worst = (name, k, *x);
+            }
+        }
+    }
+    Err(PyValueError::new_err(format!(
+        "{what}: the result is not finite: {}[{}] = {} is too large for the dynamics (their \
+         products overflow)",
+        worst.0,
+        worst.1,
+        crate::sim::num(worst.2)
+    )))
+}
+
 pub(crate) fn dmatrix_to_py<'py>(py: Python<'py>, m: &DMatrix<f64>) -> Bound<'py, PyArray2<f64>> {
     Array2::from_shape_fn((m.nrows(), m.ncols()), |(i, j)| m[(i, j)]).into_pyarray(py)
 }

@@ -1,25 +1,17 @@
-//! The one mapping of core errors to Python exceptions: `RobotFileError` (a `ValueError`) for
-//! robot files, `ValueError` for a configuration, `SimulationError` (a `RuntimeError`) for a
-//! run that could not go on.
+//! The one mapping of core errors to Python exceptions. The exception classes are Python's
+//! (`faultarm.errors`, so that they pickle by reference and reach a worker's parent as
+//! themselves): `RobotFileError` (a `ValueError`) for robot files, `ValueError` for a
+//! configuration or an argument, `SimulationError` (a `RuntimeError`) for a run that could not
+//! start (its limits) or go on (it diverged), `KeyboardInterrupt` for a run stopped by Ctrl-C
+//! (raised by Python's signal handler, passed on as is).
 
 use crate::model::ModelError;
 use crate::sim::SimError;
-use pyo3::create_exception;
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyKeyboardInterrupt, PyValueError};
 use pyo3::prelude::*;
 
-create_exception!(
-    _core,
-    RobotFileError,
-    PyValueError,
-    "A robot description is invalid; the message names the source, joint and field."
-);
-create_exception!(
-    _core,
-    SimulationError,
-    PyRuntimeError,
-    "The simulation could not go on (for example a singular mass matrix or a non-finite state)."
-);
+pyo3::import_exception!(faultarm.errors, RobotFileError);
+pyo3::import_exception!(faultarm.errors, SimulationError);
 
 impl From<ModelError> for PyErr {
     fn from(e: ModelError) -> PyErr {
@@ -31,6 +23,7 @@ impl From<SimError> for PyErr {
     fn from(e: SimError) -> PyErr {
         match e {
             SimError::Config(s) => PyValueError::new_err(s),
+            SimError::Interrupted(_) => PyKeyboardInterrupt::new_err(e.to_string()),
             other => SimulationError::new_err(other.to_string()),
         }
     }

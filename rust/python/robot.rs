@@ -152,10 +152,9 @@ impl PyRobot {
         qd: PyReadonlyArray1<'py, f64>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let (q, qd) = (self.q(&q, "q")?, self.q(&qd, "qd")?);
-        Ok(dmatrix_to_py(
-            py,
-            &dynamics::coriolis_matrix(&self.model, &q, &qd),
-        ))
+        let c = dynamics::coriolis_matrix(&self.model, &q, &qd);
+        finite_result("coriolis_matrix", c.as_slice(), &[("q", &q), ("qd", &qd)])?;
+        Ok(dmatrix_to_py(py, &c))
     }
 
     fn coriolis_transpose_qd<'py>(
@@ -165,10 +164,10 @@ impl PyRobot {
         qd: PyReadonlyArray1<'py, f64>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (q, qd) = (self.q(&q, "q")?, self.q(&qd, "qd")?);
-        Ok(dynamics::coriolis_transpose_qd(&self.model, &q, &qd)
-            .as_slice()
-            .to_vec()
-            .into_pyarray(py))
+        let out = dynamics::coriolis_transpose_qd(&self.model, &q, &qd);
+        let out = out.as_slice();
+        finite_result("coriolis_transpose_qd", out, &[("q", &q), ("qd", &qd)])?;
+        Ok(out.to_vec().into_pyarray(py))
     }
 
     fn gravity<'py>(
@@ -205,7 +204,13 @@ impl PyRobot {
         let (q, qd, qdd) = (self.q(&q, "q")?, self.q(&qd, "qd")?, self.q(&qdd, "qdd")?);
         let mut d = Data::new(&self.model);
         dynamics::rnea(&self.model, &mut d, &q, &qd, &qdd, 1.0);
-        Ok(d.torque().as_slice().to_vec().into_pyarray(py))
+        let tau = d.torque().as_slice().to_vec();
+        finite_result(
+            "inverse_dynamics",
+            &tau,
+            &[("q", &q), ("qd", &qd), ("qdd", &qdd)],
+        )?;
+        Ok(tau.into_pyarray(py))
     }
 
     #[pyo3(signature = (q, qd, v, locked=None))]
@@ -246,6 +251,11 @@ impl PyRobot {
             &mut qdd,
         )
         .map_err(|_| SimulationError::new_err("mass matrix is not positive definite"))?;
+        finite_result(
+            "forward_dynamics",
+            &qdd,
+            &[("q", &q), ("qd", &qd), ("v", &v)],
+        )?;
         Ok(qdd.into_pyarray(py))
     }
 

@@ -1,6 +1,7 @@
 //! The configuration of a closed-loop simulation: controller, sensors, observer, residuals,
 //! decision and faults, and its check against the model's joint count.
 
+use super::limits::{num, MOMENTUM_BOUND, OBSERVER_BOUND};
 use super::SimError;
 use crate::decision::{DecisionConfig, Family};
 use crate::faults::Fault;
@@ -95,6 +96,41 @@ fn check_mat(name: &str, m: &DMatrix<f64>, r: usize, c: usize) -> Result<(), Sim
     Ok(())
 }
 
+/// Gains `g` (one per joint) integrated at the step `h`: each positive, and g · h below the
+/// stability bound `bound` of the update that integrates it (`limits`), `what` naming it.
+fn check_gains(
+    name: &str,
+    symbol: &str,
+    unit: &str,
+    g: &[f64],
+    h: f64,
+    bound: f64,
+    what: &str,
+) -> Result<(), SimError> {
+    for (i, &gi) in g.iter().enumerate() {
+        if gi <= 0.0 {
+            return Err(SimError::Config(format!(
+                "{name}: joint {}: {symbol} must be positive ({unit}), got {}",
+                i + 1,
+                num(gi)
+            )));
+        }
+        if gi * h >= bound {
+            return Err(SimError::Config(format!(
+                "{name}: joint {}: {symbol} × dt = {} {unit} × {} s = {} exceeds {}, \
+                 the stability bound of {what}; lower {symbol} below {} {unit} or the step",
+                i + 1,
+                num(gi),
+                num(h),
+                num(gi * h),
+                num(bound),
+                num(bound / h)
+            )));
+        }
+    }
+    Ok(())
+}
+
 impl SimConfig {
     pub fn validate(&self, n: usize) -> Result<(), SimError> {
         if !(self.dt.is_finite() && self.dt > 0.0) {
@@ -147,9 +183,27 @@ impl SimConfig {
         }
         if let Some(w) = &self.residuals.nonlinear_observer {
             check_vec("residuals.nonlinear_observer", w, n)?;
+            check_gains(
+                "residuals.nonlinear_observer",
+                "ω",
+                "rad/s",
+                w,
+                self.dt,
+                OBSERVER_BOUND,
+                "the observer's semi-implicit Euler update with a double pole at −ω, 2 (√2 − 1)",
+            )?;
         }
         if let Some(g) = &self.residuals.momentum_gain {
             check_vec("residuals.momentum_gain", g, n)?;
+            check_gains(
+                "residuals.momentum_gain",
+                "K_O",
+                "1/s",
+                g,
+                self.dt,
+                MOMENTUM_BOUND,
+                "the residual's forward-Euler update, 2",
+            )?;
             if self.residuals.velocity_source == VelocitySource::NonlinearObserver
                 && self.residuals.nonlinear_observer.is_none()
             {
@@ -161,6 +215,24 @@ impl SimConfig {
                 return Err(SimError::Config(
                     "residuals.bank: needs a positive bandwidth and period".into(),
                 ));
+            }
+            // the bank's observers are updated every `every` steps
+            let hb = self.dt * every as f64;
+            for (symbol, value) in [("ω", w), ("ω_s", ws)] {
+                check_gains(
+                    "residuals.bank",
+                    symbol,
+                    "rad/s",
+                    &[value],
+                    hb,
+                    OBSERVER_BOUND,
+                    &format!(
+                        "the bank observers' semi-implicit Euler update every {every} steps \
+                         (h = {} s), 2 (√2 − 1)",
+                        num(hb)
+                    ),
+                )
+                .map_err(|e| SimError::Config(e.to_string().replace(": joint 1", "")))?;
             }
         }
         for (k, thr) in self.decision.thresholds.iter().enumerate() {

@@ -19,26 +19,36 @@
 //! * `step`: the run loop and the step;
 //! * `record`: `Record`, `StopReason` and the campaigns' `Peaks`;
 //! * `impact`: the plastic stop of a locking joint;
+//! * `limits`: the ceilings of a run (steps, record bytes), the residual generators'
+//!   stability bounds, and `Interrupt` (how a run is asked to stop);
+//! * `diverged`: which part of a run became non-finite, and why;
 //! * `error`: `SimError`.
 
 mod config;
+mod diverged;
 mod error;
 mod impact;
+mod limits;
 mod record;
 mod step;
+#[cfg(test)]
+mod tests;
 
 pub use config::{Controller, ResidualConfig, Sensors, SimConfig, VelocitySource};
 pub use error::SimError;
 pub use impact::plastic_stop;
-pub use record::{Peaks, Record, StopReason};
+pub(crate) use limits::Poll;
+pub use limits::{num, Interrupt, Never, RunLimits, MOMENTUM_BOUND, OBSERVER_BOUND};
+pub use record::{LimitEvent, Peaks, Record, StopReason};
 pub(crate) use step::StepState;
+pub use step::FIRST_ROWS;
 
 use config::check_vec;
 
 use crate::decision::{Decision, DecisionConfig};
 use crate::dynamics::Data;
 use crate::faults::{self};
-use crate::model::Model;
+use crate::model::{Model, MAX_JOINTS};
 use crate::momentum::MomentumResidual;
 use crate::observer::{LinearObserver, NonlinearObserver, PackedLinearObserver};
 use crate::plant::Plant;
@@ -78,6 +88,12 @@ pub struct Simulation {
     pub decision: Decision,
     /// When set, `run` keeps the residual peaks here and records no time series.
     pub peaks: Option<Peaks>,
+    /// The ceilings each run is checked against before it starts.
+    pub limits: RunLimits,
+    /// The first time each joint left its range, in time order.
+    pub limit_events: Vec<LimitEvent>,
+    /// Joints that have left their range (each is noted once).
+    outside: [bool; MAX_JOINTS],
     // scratch
     y: Vec<f64>,
     y_hat: DVector<f64>,
@@ -116,7 +132,7 @@ impl Simulation {
         let res_data = Data::new(&cfg.residuals.model);
         let rng = ChaCha8Rng::seed_from_u64(cfg.sensors.seed);
         let nf = cfg.faults.len();
-        Ok(Simulation {
+        let mut sim = Simulation {
             decision: Decision::new(cfg.decision.clone()),
             obs: PackedLinearObserver::new(&cfg.observer),
             cfg,
@@ -136,12 +152,42 @@ impl Simulation {
             stuck: vec![None; nf],
             rng,
             peaks: None,
+            limits: RunLimits::default(),
+            limit_events: Vec::new(),
+            outside: [false; MAX_JOINTS],
             y: vec![0.0; n],
             y_hat: DVector::zeros(n),
             qd_hat: DVector::zeros(n),
             r_bank: vec![0.0; n],
             innov: vec![0.0; n],
-        })
+        };
+        with_n!(n, N => sim.note_limits::<N>());
+        Ok(sim)
+    }
+
+    /// Note the joints that are beyond their limits now and were not before (a cheap test
+    /// per joint; the event itself is rare).
+    #[inline(always)]
+    pub(crate) fn note_limits<const N: usize>(&mut self) {
+        for i in 0..N {
+            let [lo, hi] = self.plant.model.joints[i].limits;
+            let q = self.x[i];
+            if (q < lo || q > hi) && !self.outside[i] {
+                self.note_limit(i, q > hi);
+            }
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn note_limit(&mut self, joint: usize, upper: bool) {
+        self.outside[joint] = true;
+        self.limit_events.push(LimitEvent {
+            t: self.t,
+            joint,
+            upper,
+            q: self.x[joint],
+        });
     }
 
     pub fn n(&self) -> usize {

@@ -2,6 +2,7 @@
 //! campaign, only the residual peaks before and after a split time (`Peaks`).
 
 use crate::decision::FAMILIES;
+use std::collections::TryReserveError;
 
 /// Why a run stopped.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -28,6 +29,68 @@ pub struct Record {
     pub r_bank: Vec<f64>,
     pub qd_nonlinear: Vec<f64>,
     pub locked: Vec<f64>,
+}
+
+impl Record {
+    /// Make room for `rows` more rows of `n` values in the buffers that a run records (`t`,
+    /// the always-recorded series, and the families that are on: momentum, nonlinear observer
+    /// (two series), bank), mapping the room at once when `map`; an error instead of an abort
+    /// when the memory is not there.
+    pub(super) fn reserve_rows(
+        &mut self,
+        rows: usize,
+        n: usize,
+        families: [bool; 3],
+        map: bool,
+    ) -> Result<(), TryReserveError> {
+        let [momentum, nlo, bank] = families;
+        let grow = |buf: &mut Vec<f64>, per_row: usize| -> Result<(), TryReserveError> {
+            buf.try_reserve_exact(rows * per_row)?;
+            if map {
+                prefault(buf);
+            }
+            Ok(())
+        };
+        grow(&mut self.t, 1)?;
+        for buf in [
+            &mut self.q,
+            &mut self.qd,
+            &mut self.y,
+            &mut self.q_hat,
+            &mut self.qd_hat,
+            &mut self.v_cmd,
+            &mut self.v_applied,
+            &mut self.r_luenberger,
+            &mut self.locked,
+        ] {
+            grow(buf, n)?;
+        }
+        for (on, buf) in [
+            (momentum, &mut self.r_momentum),
+            (nlo, &mut self.r_innovation),
+            (nlo, &mut self.qd_nonlinear),
+            (bank, &mut self.r_bank),
+        ] {
+            if on {
+                grow(buf, n)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The first time a joint left its range (`Model` joint limits): the plant does not stop it
+/// (end stops are not modelled), the run records when it happened.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LimitEvent {
+    /// Time (s) of the first state beyond the limit.
+    pub t: f64,
+    /// The joint, 0-based.
+    pub joint: usize,
+    /// Beyond the upper limit (else the lower).
+    pub upper: bool,
+    /// Its position then (rad).
+    pub q: f64,
 }
 
 /// Running maxima of |r| per residual family and channel, over [watch_from, split) and from

@@ -2,7 +2,8 @@
 //! part (locks, measurement, residuals, control law, faults, decision, record) and the rest
 //! (observers, plant, end of step), for the model's joint count `N`.
 
-use super::record::prefault;
+use super::diverged::Part;
+use super::limits::{bytes_text, num, Interrupt, Never, Poll, RunLimits};
 use super::{Record, SimError, Simulation, StopReason, VelocitySource};
 use crate::decision::FAMILIES;
 use crate::dynamics::crba;
@@ -12,6 +13,16 @@ use crate::model::MAX_JOINTS;
 use crate::observer::NonlinearObserver;
 use nalgebra::DVector;
 use rand_distr::{Distribution, StandardNormal};
+
+/// Rows a record reserves (and maps in one call) before a run: 6.5 s at 0.1 ms, so the 5 s
+/// paper scenario's record is mapped at once; a longer record grows as it fills.
+pub const FIRST_ROWS: usize = 1 << 16;
+
+/// Whether every element is finite (without a branch per element).
+#[inline(always)]
+fn all_finite(v: &[f64]) -> bool {
+    v.iter().fold(true, |ok, x| ok & x.is_finite())
+}
 
 /// What the first part of a step leaves for the rest of it (filled in place: moving it
 /// costs a `memcpy` per step).
@@ -54,8 +65,25 @@ impl Simulation {
         stop_on_detection: bool,
         stop_on_isolation: bool,
     ) -> Result<(Record, StopReason), SimError> {
-        let steps = self.steps_to(t_end);
-        self.run_steps(steps, stop_on_detection, stop_on_isolation)
+        self.run_with(t_end, stop_on_detection, stop_on_isolation, &Never)
+    }
+
+    /// `run`, asking `interrupt` every few milliseconds of wall time (`limits::Poll`) whether
+    /// to stop: it then stops between two steps with `SimError::Interrupted`, its state that
+    /// of the last whole step (the record of the run so far is dropped).
+    ///
+    /// Before anything is allocated, the step count and the record's size are checked against
+    /// `self.limits` (`SimError::Limit`). The record reserves (and maps in one call) its
+    /// first `FIRST_ROWS` rows and grows beyond them as it fills.
+    pub fn run_with(
+        &mut self,
+        t_end: f64,
+        stop_on_detection: bool,
+        stop_on_isolation: bool,
+        interrupt: &dyn Interrupt,
+    ) -> Result<(Record, StopReason), SimError> {
+        let steps = self.steps_to(t_end)?;
+        self.run_steps(steps, stop_on_detection, stop_on_isolation, interrupt)
     }
 
     /// `run` for a number of steps (what `run` counts once from `t_end`). On x86-64 CPUs with
@@ -67,7 +95,9 @@ impl Simulation {
         steps: usize,
         stop_on_detection: bool,
         stop_on_isolation: bool,
+        interrupt: &dyn Interrupt,
     ) -> Result<(Record, StopReason), SimError> {
+        self.check_record(steps)?;
         #[cfg(target_arch = "x86_64")]
         {
             #[target_feature(enable = "avx2,fma")]
@@ -76,15 +106,18 @@ impl Simulation {
                 steps: usize,
                 stop_on_detection: bool,
                 stop_on_isolation: bool,
+                interrupt: &dyn Interrupt,
             ) -> Result<(Record, StopReason), SimError> {
-                sim.run_steps_plain(steps, stop_on_detection, stop_on_isolation)
+                sim.run_steps_plain(steps, stop_on_detection, stop_on_isolation, interrupt)
             }
             if std::is_x86_feature_detected!("fma") && std::is_x86_feature_detected!("avx2") {
                 // SAFETY: the CPU supports the features `fast` is compiled for.
-                return unsafe { fast(self, steps, stop_on_detection, stop_on_isolation) };
+                return unsafe {
+                    fast(self, steps, stop_on_detection, stop_on_isolation, interrupt)
+                };
             }
         }
-        self.run_steps_plain(steps, stop_on_detection, stop_on_isolation)
+        self.run_steps_plain(steps, stop_on_detection, stop_on_isolation, interrupt)
     }
 
     /// `run_steps` in the baseline instruction set.
@@ -94,8 +127,9 @@ impl Simulation {
         steps: usize,
         stop_on_detection: bool,
         stop_on_isolation: bool,
+        interrupt: &dyn Interrupt,
     ) -> Result<(Record, StopReason), SimError> {
-        with_n!(self.n(), N => self.run_steps_n::<N>(steps, stop_on_detection, stop_on_isolation))
+        with_n!(self.n(), N => self.run_steps_n::<N>(steps, stop_on_detection, stop_on_isolation, interrupt))
     }
 
     /// `run_steps_plain` for the model's `N` joints.
@@ -105,34 +139,39 @@ impl Simulation {
         steps: usize,
         stop_on_detection: bool,
         stop_on_isolation: bool,
+        interrupt: &dyn Interrupt,
     ) -> Result<(Record, StopReason), SimError> {
         let n = N;
         let every = self.cfg.record_every;
         let mut rec = Record::default();
-        let cap = if self.peaks.is_some() {
-            0
-        } else {
-            steps / every + 2
-        };
-        for buf in [
-            &mut rec.q,
-            &mut rec.qd,
-            &mut rec.y,
-            &mut rec.q_hat,
-            &mut rec.qd_hat,
-            &mut rec.v_cmd,
-            &mut rec.v_applied,
-            &mut rec.r_luenberger,
-            &mut rec.locked,
-        ] {
-            buf.reserve(cap * n);
-            prefault(buf);
+        // the rows the run records, the first chunk of them reserved and mapped now, the
+        // rest as the record fills (each time as many again, up to what is left)
+        let recording = self.peaks.is_none();
+        let total = steps / every + 2;
+        let families = [
+            self.momentum.is_some(),
+            self.nlo.is_some(),
+            !self.bank.is_empty(),
+        ];
+        let mut room = 0;
+        if recording {
+            room = total.min(FIRST_ROWS);
+            rec.reserve_rows(room, n, families, true)
+                .map_err(|_| self.out_of_memory(room))?;
         }
-        rec.t.reserve(cap);
-        prefault(&mut rec.t);
         let mut reason = StopReason::EndTime;
         let mut st = StepState::default();
-        for _ in 0..steps {
+        let mut poll = Poll::new(interrupt);
+        for k in 0..steps as u64 {
+            if poll.stop(k) {
+                return Err(SimError::Interrupted(self.t));
+            }
+            if recording && rec.t.len() >= room {
+                let more = rec.t.len().min(total - rec.t.len()).max(1);
+                rec.reserve_rows(more, n, families, false)
+                    .map_err(|_| self.out_of_memory(rec.t.len() + more))?;
+                room += more;
+            }
             self.step_begin::<N>(&mut st, &mut rec)?;
             self.step_observers(&st)?;
             self.step_plant::<N>(&st)?;
@@ -150,9 +189,89 @@ impl Simulation {
         Ok((rec, reason))
     }
 
-    /// The number of steps from now to `t_end`.
-    pub fn steps_to(&self, t_end: f64) -> usize {
-        ((t_end - self.t) / self.cfg.dt - 1e-9).ceil().max(0.0) as usize
+    /// Values one recorded step takes in the record (`Record`'s buffers, the residual
+    /// families that run).
+    pub fn record_row_values(&self) -> usize {
+        let families = 9
+            + usize::from(self.momentum.is_some())
+            + 2 * usize::from(self.nlo.is_some())
+            + usize::from(!self.bank.is_empty());
+        1 + families * self.n()
+    }
+
+    /// The error of a record that could not grow to `rows` rows (the memory is not there).
+    #[cold]
+    fn out_of_memory(&self, rows: usize) -> SimError {
+        SimError::Limit(format!(
+            "out of memory at t = {} s: the record could not grow to {} ({} samples of {} \
+             values): record fewer samples (a larger record_every), shorten the horizon, or \
+             run without a record (record=False keeps the events and the residual peaks)",
+            num(self.t),
+            bytes_text(rows as f64 * 8.0 * self.record_row_values() as f64),
+            num(rows as f64),
+            self.record_row_values()
+        ))
+    }
+
+    /// Refuse a run of `steps` whose record would take more than `limits.max_record_bytes`,
+    /// saying how much it would need and how to reduce it.
+    fn check_record(&self, steps: usize) -> Result<(), SimError> {
+        if self.peaks.is_some() {
+            return Ok(());
+        }
+        let every = self.cfg.record_every as f64;
+        let row = 8.0 * self.record_row_values() as f64;
+        let need = |every: f64| ((steps as f64 / every).floor() + 1.0) * row;
+        let max = self.limits.max_record_bytes as f64;
+        if need(every) <= max {
+            return Ok(());
+        }
+        // the smallest record_every that fits, if one does
+        let fit = (every * need(every) / max).ceil().max(every + 1.0);
+        let hint = if need(fit) <= max && fit < 1e18 {
+            format!(
+                "record fewer samples (record_every = {} needs {}), ",
+                num(fit),
+                bytes_text(need(fit))
+            )
+        } else {
+            String::new()
+        };
+        Err(SimError::Limit(format!(
+            "the record of this run would need {} ({} samples of {} values: record_every = {}, \
+             dt = {} s), more than max_record_bytes = {}: {hint}shorten the horizon, or run \
+             without a record (record=False keeps the events and the residual peaks)",
+            bytes_text(need(every)),
+            num((steps as f64 / every).floor() + 1.0),
+            self.record_row_values(),
+            num(every),
+            num(self.cfg.dt),
+            bytes_text(max),
+        )))
+    }
+
+    /// The number of steps from now to `t_end`, refused when it exceeds `limits.max_steps`
+    /// (checked as a float, before the conversion to a count).
+    pub fn steps_to(&self, t_end: f64) -> Result<usize, SimError> {
+        if !t_end.is_finite() {
+            return Err(SimError::Config(format!(
+                "t_end: must be finite, got {t_end}"
+            )));
+        }
+        let steps = ((t_end - self.t) / self.cfg.dt - 1e-9).ceil().max(0.0);
+        let max = self.limits.max_steps.min(RunLimits::STEPS_CEILING);
+        if steps.is_nan() || steps > max as f64 || steps > usize::MAX as f64 {
+            return Err(SimError::Limit(format!(
+                "t_end = {} s is {} steps of dt = {} s from t = {} s, more than max_steps = {}: \
+                 shorten the horizon, or lengthen the step",
+                num(t_end),
+                num(steps),
+                num(self.cfg.dt),
+                num(self.t),
+                num(max as f64)
+            )));
+        }
+        Ok(steps as usize)
     }
 
     /// One step's first part: locks, measurement, residuals and estimates, control law and
@@ -398,7 +517,7 @@ impl Simulation {
                 &self.brakes,
                 self.cfg.dt,
             )
-            .map_err(|_| SimError::Singular(st.t))?;
+            .map_err(|_| self.diverged(Part::NonlinearObserver, st.t))?;
         }
         Ok(())
     }
@@ -411,16 +530,17 @@ impl Simulation {
         }
         let n = self.n();
         let hb = self.bank_step();
-        for ob in self.bank.iter_mut().skip(first) {
-            ob.update(
-                &self.cfg.residuals.model,
-                &mut self.res_data,
-                &st.tau_cmd[..n],
-                &self.y_res,
-                &self.brakes,
-                hb,
-            )
-            .map_err(|_| SimError::Singular(st.t))?;
+        for k in first..self.bank.len() {
+            self.bank[k]
+                .update(
+                    &self.cfg.residuals.model,
+                    &mut self.res_data,
+                    &st.tau_cmd[..n],
+                    &self.y_res,
+                    &self.brakes,
+                    hb,
+                )
+                .map_err(|_| self.diverged(Part::Bank(k), st.t))?;
         }
         Ok(())
     }
@@ -437,11 +557,13 @@ impl Simulation {
         // 8. plant
         self.plant
             .step_n::<N>(&mut self.x, head(tau), Some(head(locked)), self.cfg.dt)
-            .map_err(|_| SimError::Singular(t))?;
+            .map_err(|_| self.diverged(Part::Plant, t))?;
         Ok(())
     }
 
-    /// The step's end: locked joints at rest, the state checked, the clock advanced.
+    /// The step's end: locked joints at rest; the plant, the observers and the residuals
+    /// checked finite (else `SimError::Diverged`, naming which); the clock advanced; the
+    /// joints that left their limits noted (`limit_events`).
     #[inline(always)]
     pub(crate) fn step_end<const N: usize>(&mut self, st: &StepState) -> Result<(), SimError> {
         let n = N;
@@ -452,11 +574,24 @@ impl Simulation {
                 self.x[n + i] = 0.0;
             }
         }
-        if self.x[..2 * n].iter().any(|v| !v.is_finite()) {
-            return Err(SimError::NonFinite(t));
+        let mut finite = all_finite(&self.x[..2 * n]) & all_finite(self.z.as_slice());
+        if let Some(nlo) = &self.nlo {
+            finite &= all_finite(&nlo.x[..2 * n]);
+        }
+        if let Some(m) = &self.momentum {
+            finite &= all_finite(&m.r[..n]);
+        }
+        if st.bank_due {
+            for ob in &self.bank {
+                finite &= all_finite(&ob.x[..2 * n]);
+            }
+        }
+        if !finite {
+            return Err(self.diverged(self.first_non_finite(), t));
         }
         self.step += 1;
         self.t = self.step as f64 * h;
+        self.note_limits::<N>();
         Ok(())
     }
 

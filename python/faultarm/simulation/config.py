@@ -2,10 +2,24 @@
 builder of the dictionary the core takes (:func:`core_config`).
 
 Joints are numbered 1..n in fault specifications and events; arrays are indexed from 0.
+
+The limits of a run, checked by the core before it allocates anything (a run beyond them
+raises :class:`~faultarm.errors.SimulationError`, saying how much it would need and how to
+reduce it):
+
+* ``max_steps`` (default :data:`MAX_STEPS`, 10¹⁰: 11.6 simulated days at 0.1 ms, hours of
+  computing): the steps of one run;
+* ``max_record_bytes`` (default :data:`MAX_RECORD_BYTES`, 4 GiB, for a machine of 16–32 GiB):
+  the memory of one run's record, 8 bytes × (1 + 13 n) per recorded step with every residual
+  family on (5.3 MB per simulated second for paper5 at 0.1 ms). Numpy takes the core's
+  buffers over without a copy; ``ClosedLoop.result()`` joins segments with one copy. Reduce
+  it with a larger ``record_every``, a shorter horizon, or a run without a record
+  (``record=False``: the events, the joint-limit events and the residual peaks only).
 """
 
 from __future__ import annotations
 
+import numbers
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 
@@ -13,7 +27,23 @@ import numpy as np
 
 from faultarm.errors import ScenarioError
 from faultarm.faults import Fault
-from faultarm.robot import Robot
+from faultarm.robot import Robot, as_real
+
+#: Default ceiling of the steps of one run (``max_steps``).
+MAX_STEPS = 10**10
+#: Default ceiling of the memory of one run's record (``max_record_bytes``): 4 GiB.
+MAX_RECORD_BYTES = 4 << 30
+
+
+def whole_number(value, name: str, minimum: int, maximum: int = 2**64 - 1) -> int:
+    """``value`` as an int in [minimum, maximum] (a Python or numpy integer, not a bool or a
+    float), else a ValueError naming ``name``."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise ValueError(f"{name}: expected a whole number, got {value!r}")
+    if not minimum <= int(value) <= maximum:
+        top = "2**64 - 1" if maximum == 2**64 - 1 else str(maximum)
+        raise ValueError(f"{name}: must be from {minimum} to {top}, got {value}")
+    return int(value)
 
 
 @dataclass(frozen=True)
@@ -42,9 +72,9 @@ class Sensors:
     def to_core(self) -> dict:
         """The sensors as the core takes them."""
         return {
-            "resolution": np.asarray(self.resolution, dtype=float),
-            "noise_std": np.asarray(self.noise_std, dtype=float),
-            "seed": int(self.seed),
+            "resolution": as_real(self.resolution, "sensors.resolution"),
+            "noise_std": as_real(self.noise_std, "sensors.noise_std"),
+            "seed": whole_number(self.seed, "sensors.seed", 0),
         }
 
 
@@ -61,6 +91,13 @@ class Residuals:
         error on joint j, which reacts to slow sensor faults (drift, stuck) of joint j.
     model : the robot the generators use (default: the plant's); give a perturbed one to
         study parameter errors.
+
+    Each gain is integrated at the step size, so the core refuses (ValueError) one beyond the
+    stability bound of its update, as ``design`` refuses poles beyond the RK4 bound:
+    ``nonlinear_observer`` · dt < 2 (√2 − 1) ≈ 0.828 (semi-implicit Euler with the double
+    pole at −ω); ``momentum_gain`` · dt < 2 (forward Euler of ṙ = K_O (τ_f − r)); each bank
+    bandwidth · dt · period < 0.828 (the bank is updated every ``period`` steps). At 0.1 ms:
+    ω < 8,284 rad/s, K_O < 20,000 /s. Every gain must be positive.
     """
 
     nonlinear_observer: float | None = None
@@ -127,7 +164,7 @@ class Decision:
                 raise ScenarioError(
                     f"decision.thresholds: unknown residual {k!r}; known: {', '.join(FAMILIES)}"
                 )
-            arr = np.broadcast_to(np.asarray(v, dtype=float), (n,)).copy()
+            arr = np.broadcast_to(as_real(v, f"decision.thresholds.{k}"), (n,)).copy()
             thr[k] = arr
         return {
             "thresholds": thr,
@@ -149,15 +186,31 @@ def core_config(
     decision: Decision,
     enabled: Sequence[bool],
     record_every: int = 1,
+    record: bool = True,
+    max_steps: int = MAX_STEPS,
+    max_record_bytes: int = MAX_RECORD_BYTES,
 ) -> dict:
     """The configuration dict of one run as ``_core.Simulation`` and ``_core.run_batch`` take
     it: the design's controller and observer, the sensors, the faults (checked against the
-    arm's joints), the residual generators and the decision with the ``enabled`` joints."""
+    arm's joints), the residual generators and the decision with the ``enabled`` joints; the
+    record (``record_every``, ``record``) and the run's limits (see the module doc)."""
     n = len(enabled)
     faults = list(faults)
     for f in faults:
         f.check(n)
+    if isinstance(record_every, numbers.Integral) and not isinstance(record_every, bool):
+        if record_every < 1:
+            raise ValueError(
+                f"record_every: must be a whole number of steps from 1 (record=False runs "
+                f"without a record), got {record_every}"
+            )
+    record_every = whole_number(record_every, "record_every", 1)
+    if not isinstance(record, (bool, np.bool_)):
+        raise ValueError(f"record: expected True or False, got {record!r}")
     return {
+        "record": bool(record),
+        "max_steps": whole_number(max_steps, "max_steps", 1),
+        "max_record_bytes": whole_number(max_record_bytes, "max_record_bytes", 0),
         "dt": design.dt,
         "controller": design.controller_dict(),
         "observer": design.observer_dict(),

@@ -5,8 +5,19 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
+
+
+class LimitEvent(NamedTuple):
+    """The first time a joint left its range (the robot's limits): time (s) of the first state
+    beyond it, the joint (1-based), ``"lower"`` or ``"upper"``. The plant has no end stops
+    yet: the joint goes on moving; the core notes each joint's first exit, per step."""
+
+    t: float
+    joint: int
+    side: str
 
 
 @dataclass(frozen=True)
@@ -29,6 +40,11 @@ class SimulationResult:
     (rad); r_bank : observer-bank residuals (rad), one column per observer; qd_nonlinear :
     the nonlinear observer's velocity estimate; locked : 1 where a joint is held.
     Families not computed are None.
+
+    limit_events : the first time each joint left its limits (:class:`LimitEvent`), in time
+    order. peaks : for a run without a record (``ClosedLoop(..., record=False)``), family ->
+    (n,) max |r| over the run (None for a family that is off), and every series is None
+    (``t`` is empty); None for a recorded run.
     """
 
     t: np.ndarray
@@ -50,6 +66,8 @@ class SimulationResult:
     confirmed: Event | None = None
     crossings: list[tuple[float, str, int, bool]] = field(default_factory=list)
     stop_reason: str = "end_time"
+    limit_events: list[LimitEvent] = field(default_factory=list)
+    peaks: dict[str, np.ndarray | None] | None = None
 
     ARRAYS = (
         "t", "q", "qd", "y", "q_hat", "qd_hat", "v_cmd", "v_applied", "r_luenberger",
@@ -71,10 +89,19 @@ class SimulationResult:
         res = cls(**out)
         for p in parts:
             res.crossings.extend(p.crossings)
+            res.limit_events.extend(p.limit_events)
             res.detection = res.detection or p.detection
             res.isolation = res.isolation or p.isolation
             res.confirmed = res.confirmed or p.confirmed
         res.stop_reason = parts[-1].stop_reason
+        # peaks of segments without a record: the largest of each channel over them all
+        if all(p.peaks is not None for p in parts):
+            res.peaks = {}
+            for fam in parts[0].peaks:
+                vals = [p.peaks.get(fam) for p in parts]
+                res.peaks[fam] = (
+                    None if any(v is None for v in vals) else np.max(np.stack(vals), axis=0)
+                )
         return res
 
     def to_npz(self, path: str | Path) -> None:
@@ -114,6 +141,10 @@ class SimulationResult:
 
 def _result_from(rec: dict, events: dict, reason: str) -> SimulationResult:
     res = SimulationResult(**{k: rec[k] for k in SimulationResult.ARRAYS})
+    res.peaks = rec.get("peaks")
+    res.limit_events = [
+        LimitEvent(float(t), int(j) + 1, str(side)) for (t, j, side) in events.get("limits", [])
+    ]
     det = events.get("detection")
     iso = events.get("isolation")
     res.detection = None if det is None else Event(det[0], det[1], det[2] + 1)
