@@ -240,6 +240,7 @@ def is_integer(x: Any) -> bool:
 
 def _got(v: Any) -> str:
     r = repr(v) if not isinstance(v, (dict, list, tuple)) else _short(v)
+    r = " ".join(r.split())  # one line (the repr of a numpy matrix has several)
     return r if len(r) <= 60 else r[:57] + "..."
 
 
