@@ -327,12 +327,15 @@ def test_jam_during_a_motion_needs_only_milliseconds_of_rearm_delay(paper5, swee
 
 def test_rearm_delays_are_checked(paper5, op):
     goal = Goal(op.position, op.pitch, op.yaw)
-    with pytest.raises(ScenarioError, match="^rearm_delay"):
+    with pytest.raises(ScenarioError, match="^SupervisorOptions: rearm_delay"):
         SupervisorOptions(rearm_delay=-0.01)
-    with pytest.raises(ScenarioError, match="^sensor_rearm_delay"):
+    with pytest.raises(ScenarioError, match="^SupervisorOptions: sensor_rearm_delay"):
         SupervisorOptions(sensor_rearm_delay=math.nan)
     # the same through the old keyword arguments, before anything runs
-    with pytest.warns(DeprecationWarning), pytest.raises(ScenarioError, match="^rearm_delay"):
+    with (
+        pytest.warns(DeprecationWarning),
+        pytest.raises(ScenarioError, match="^SupervisorOptions: rearm_delay"),
+    ):
         run_task(paper5, [goal], rearm_delay=-0.01)
 
 
@@ -466,15 +469,19 @@ def test_goals_are_checked_before_anything_runs(paper5, op):
     with pytest.raises(ScenarioError, match="sensor_motion"):
         SupervisorOptions(sensor_motion="guess")
     for name in ("dt", "tolerance", "motion_time"):
-        with pytest.raises(ScenarioError, match=f"^{name}"):
+        with pytest.raises(ScenarioError, match=f"^SupervisorOptions: {name}"):
             SupervisorOptions(**{name: 0.0})
     goal = Goal(op.position, op.pitch, op.yaw)
     for t_end in (0.0, -1.0, math.inf, math.nan):
-        with pytest.raises(ScenarioError, match=r"^t_end: must be a positive time \(s\), got"):
+        with pytest.raises(
+            ScenarioError, match=r"^run_task: t_end: must (be finite|be positive \(s\)), got"
+        ):
             run_task(paper5, [goal], t_end=t_end)
-    with pytest.raises(ScenarioError, match=r"^q0: expected a list of angles \(rad\), got shape"):
+    with pytest.raises(
+        ScenarioError, match=r"^run_task: q0: expected a list of angles \(rad\), got shape"
+    ):
         run_task(paper5, [goal], q0=np.zeros((5, 1)))
-    with pytest.raises(ScenarioError, match="^q0: expected 5 finite angles"):
+    with pytest.raises(ScenarioError, match="^run_task: q0: expected a list of 5 numbers"):
         run_task(paper5, [goal], q0=[0.0])
     with pytest.raises(ScenarioError, match="locked: joint 6"):
         run_task(paper5, [goal], locked=[6])

@@ -55,6 +55,7 @@ from faultarm.fdi import default_decision
 from faultarm.kinematics import IKSolution, inverse_kinematics, limit_violations
 from faultarm.robot import Robot
 from faultarm.simulation import ClosedLoop, Decision, Residuals, Sensors, SimulationResult
+from faultarm.tomlfile import argument, is_integer
 
 __all__ = ["run_task"]
 
@@ -213,10 +214,15 @@ class _Supervisor:
         if iso.kind == "actuator":
             self.cl.brake(j)
             # one step with the joint held: its encoder then reads the lock angle (with
-            # record_every > 1, up to record_every steps, until a sample is recorded)
-            for _ in range(self.record_every):
-                if self.cl.run(self.cl.t + self.dt).t.size:
-                    break
+            # record_every > 1, up to record_every steps, until a sample is recorded: the
+            # samples are on the global grid of record_every steps, so one call runs to the
+            # next; cutting a run into calls changes nothing)
+            every = self.record_every
+            ahead = every - round(self.cl.t / self.dt) % every
+            if not self.cl.run(self.cl.t + ahead * self.dt).t.size:  # pragma: no cover
+                for _ in range(every):  # the grid missed by a rounding of t
+                    if self.cl.run(self.cl.t + self.dt).t.size:
+                        break
             if j in self.bad_sensors:
                 angle = float(self.cl.estimate()[0][j - 1])
             else:
@@ -478,6 +484,34 @@ class _Supervisor:
                     rep.time_to_recover_from_isolation = float(max(t_back - t_iso, 0.0))
 
 
+def _iterable(name: str, v) -> list:
+    if isinstance(v, (str, bytes, Mapping)) or not isinstance(v, Iterable):
+        raise ScenarioError(f"run_task: {name}: expected a list, got {v!r:.60}")
+    return list(v)
+
+
+def _joints(name: str, v) -> list[int]:
+    """Distinct 1-based joint numbers, sorted."""
+    out = set()
+    for j in _iterable(name, v):
+        if not is_integer(j):
+            raise ScenarioError(
+                f"run_task: {name}: expected joint numbers (1-based), got {j!r:.60}"
+            )
+        out.add(int(j))
+    return sorted(out)
+
+
+def _checked(name: str, v, cls: type) -> list:
+    out = _iterable(name, v)
+    for k, x in enumerate(out):
+        if not isinstance(x, cls):
+            raise ScenarioError(
+                f"run_task: {name}: element {k + 1}: expected a {cls.__name__}, got {x!r:.60}"
+            )
+    return out
+
+
 _OPTION_NAMES = frozenset(f.name for f in fields(SupervisorOptions))
 
 
@@ -488,6 +522,10 @@ def _merge_options(options: SupervisorOptions | None, legacy: Mapping[str, objec
     if unknown:
         raise TypeError(f"run_task() got an unexpected keyword argument {unknown[0]!r}")
     options = SupervisorOptions() if options is None else options
+    if not isinstance(options, SupervisorOptions):
+        raise ScenarioError(
+            f"run_task: options: expected a SupervisorOptions or None, got {options!r:.60}"
+        )
     if not legacy:
         return options
     names = ", ".join(f"{k}=..." for k in legacy)
@@ -549,10 +587,22 @@ def run_task(
         positive time; joints to lock that do not exist.
     """
     options = _merge_options(options, legacy)
+    if not isinstance(robot, Robot):
+        raise ScenarioError(f"run_task: robot: expected a faultarm.Robot, got {robot!r:.60}")
     if not isinstance(task, Task):
+        if isinstance(task, (str, bytes, Mapping)) or not isinstance(task, Iterable):
+            raise ScenarioError(
+                f"run_task: task: expected a Task or a list of Goal, got {task!r:.60}"
+            )
         task = Task(tuple(task))
-    if t_end is not None and not (math.isfinite(t_end) and t_end > 0):
-        raise ScenarioError(f"t_end: must be a positive time (s), got {t_end}")
+    if t_end is not None:
+        t_end = argument(
+            "run_task", "t_end", t_end, "number", ScenarioError, min=0, min_open=True, unit="s"
+        )
+        if t_end < options.dt:
+            raise ScenarioError(
+                f"run_task: t_end: must be at least one step (dt = {options.dt:g} s), got {t_end:g}"
+            )
     if t_end is None:
         for i, g in enumerate(task):
             if math.isinf(g.hold):
@@ -561,17 +611,27 @@ def run_task(
         if "home" not in robot.configurations:
             raise ScenarioError(f"q0: {robot.name} has no 'home' configuration; give q0")
         q0 = robot.configurations["home"]
-    q0 = np.asarray(q0, dtype=float)
-    if q0.ndim != 1:
-        raise ScenarioError(f"q0: expected a list of angles (rad), got shape {q0.shape}")
-    if q0.shape != (robot.n,) or not np.all(np.isfinite(q0)):
-        raise ScenarioError(f"q0: expected {robot.n} finite angles (rad)")
+    if isinstance(q0, np.ndarray) and q0.ndim != 1:
+        raise ScenarioError(f"run_task: q0: expected a list of angles (rad), got shape {q0.shape}")
+    q0 = np.array(
+        argument("run_task", "q0", q0, "numbers", ScenarioError, n=robot.n, length="n", unit="rad")
+    )
     if limit_violations(robot, q0):
-        raise ScenarioError("q0: outside the joint limits of eq. 6")
-    locked = [] if locked is None else sorted({int(j) for j in locked})
+        raise ScenarioError("run_task: q0: outside the joint limits of eq. 6")
+    locked = [] if locked is None else _joints("locked", locked)
     for j in locked:
         if not 1 <= j <= robot.n:
-            raise ScenarioError(f"locked: joint {j} does not exist (1..{robot.n})")
+            raise ScenarioError(f"run_task: locked: joint {j} does not exist (1..{robot.n})")
+    faults = _checked("faults", faults, Fault)
+    for name, v, cls in (
+        ("sensors", sensors, Sensors),
+        ("residuals", residuals, Residuals),
+        ("decision", decision, Decision),
+    ):
+        if v is not None and not isinstance(v, cls):
+            raise ScenarioError(
+                f"run_task: {name}: expected a {cls.__name__} or None, got {v!r:.60}"
+            )
     decision = decision if decision is not None else default_decision()
     sup = _Supervisor(
         robot,
