@@ -122,3 +122,104 @@ def test_run_task_refuses_what_is_not_a_robot_or_a_task(robot, goal):
         run_task(robot, 3)
     with pytest.raises(ScenarioError, match="^run_task: task: expected a Task"):
         run_task(robot, "goal")
+
+
+# --------------------------------------------------------------- inverse kinematics
+IK_TARGET = ([0.3, 0.5, 0.8], 0.1, 0.0)
+
+
+@pytest.mark.parametrize(
+    "kw, match",
+    [
+        (dict(yaw=b"1"), "yaw: expected a real number, got b'1'"),  # was accepted
+        (dict(pitch=math.nan), "pitch: must be finite, got nan"),  # was a plain ValueError
+        (dict(pitch="0.1"), "pitch: expected a real number, got '0.1'"),
+        (dict(pitch=0.1 + 0j), "pitch: expected a real number"),
+        (dict(pitch=True), "pitch: expected a real number, got True"),
+        (dict(position=[1e308] * 3), r"position: element 1: must be in \[-1e\+06, 1e\+06\] \(m\)"),
+        (dict(position=[0.3, 0.5j, 0.8]), "position: element 2: expected a real number"),
+        (dict(position=np.ones((3, 3))), r"position: expected shape \(3,\), got \(3, 3\)"),
+        (dict(position=[0.3, 0.5]), "position: expected a list of 3 numbers"),
+        (dict(position="abc"), "position: expected a list of 3 numbers"),
+        (dict(q0=[0.1j] * 5), "q0: element 1: expected a real number"),
+        (dict(q0=np.zeros((5, 1))), r"q0: expected finite shape \(5,\)"),
+        (
+            dict(orientation=[[1j, 0, 0], [0, 1, 0], [0, 0, 1]], pitch=None, yaw=None),
+            "orientation: expected a .3, 3. rotation matrix of real numbers",
+        ),
+        (
+            dict(orientation=np.full((3, 3), 1e200), pitch=None, yaw=None),
+            "orientation: not a rotation matrix",
+        ),
+        (dict(branch=2), "branch: expected"),
+        (dict(branch=np.ones(2)), "branch: expected"),
+        (dict(method=["auto"]), "method: expected"),
+        (dict(seed=-1), "seed: must be non-negative"),
+        (dict(n_starts=1.5), "n_starts: expected an integer"),
+        (dict(max_iter=0), "max_iter: must be"),
+        (dict(tol=math.nan), "tol: must be finite"),
+        (dict(locked={3: b"0"}), r"locked\[3\]: expected a real number"),
+        (dict(locked={True: 0.0}), "locked: joint numbers are 1..5, got True"),
+    ],
+)
+def test_inverse_kinematics_arguments(robot, kw, match):
+    from faultarm.errors import IKError
+    from faultarm.kinematics import inverse_kinematics
+
+    position, pitch, yaw = IK_TARGET
+    args = dict(position=position, pitch=pitch, yaw=yaw) | kw
+    with _no_warning(), pytest.raises(IKError, match="^inverse_kinematics: " + match) as e:
+        inverse_kinematics(robot, args.pop("position"), args.pop("pitch"), args.pop("yaw"), **args)
+    one_line(e)
+
+
+def test_locked_configuration_arguments_name_the_function(robot):
+    from faultarm.errors import IKError
+    from faultarm.kinematics import locked_configuration
+
+    with pytest.raises(IKError, match=r"^locked_configuration: locked\[3\]: expected a real"):
+        locked_configuration(robot, [0.3, 0.5, 0.8], 0.1, None, locked={3: "x"})
+    with pytest.raises(IKError, match="^locked_configuration: yaw: expected a real number"):
+        locked_configuration(robot, [0.3, 0.5, 0.8], 0.1, b"1", locked={3: 0.0})
+    with pytest.raises(IKError, match="^locked_configuration: locked: no joint locked"):
+        locked_configuration(robot, [0.3, 0.5, 0.8], 0.1, None, locked={})
+
+
+def test_a_far_target_is_an_answer_without_numpy_warnings(robot):
+    """Within the bound, out of reach: success False, the distance, no RuntimeWarning."""
+    from faultarm.kinematics import inverse_kinematics
+
+    with _no_warning():
+        sol = inverse_kinematics(robot, [1e6, -1e6, 1e6])
+        closed = inverse_kinematics(robot, [1e6, 0.0, 1e6], 0.1, 0.0)
+    assert not sol.success and "out of reach" in sol.reason
+    assert not closed.success and np.all(np.isfinite(closed.q))
+
+
+def test_the_command_line_refuses_an_absurd_ik_target_in_one_line():
+    import subprocess
+    import sys
+
+    p = subprocess.run(
+        [sys.executable, "-m", "faultarm.cli", "ik", "1e308", "1e308", "1e308"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert p.returncode == 2, p.stderr
+    assert p.stderr.strip().count("\n") == 0, p.stderr
+    assert "position" in p.stderr and "RuntimeWarning" not in p.stderr
+
+
+class _no_warning:
+    """Every warning an error inside the block."""
+
+    def __enter__(self):
+        import warnings
+
+        self._w = warnings.catch_warnings()
+        self._w.__enter__()
+        warnings.simplefilter("error")
+
+    def __exit__(self, *exc):
+        return self._w.__exit__(*exc)

@@ -52,7 +52,7 @@ One concept per module; imports point down this list only:
 * :mod:`~faultarm.kinematics.geometry`: MDH rotations (:func:`rot_x`, :func:`rot_z`), angle
   wrapping, joint limits, :class:`ArmGeometry`, :func:`tool_pitch_yaw`,
   :func:`arm_plane_coordinates`.
-* :mod:`~faultarm.kinematics.task`: the task as asked, its input checks (each ``ValueError``
+* :mod:`~faultarm.kinematics.task`: the task as asked, its input checks (each an ``IKError``
   names the argument) and the residual blocks the solvers minimise. Apart from ``solution``
   because the checks and residuals come before any solution exists (``workspace`` uses them
   too), and a solution is built by measuring a configuration against a task, not the reverse.

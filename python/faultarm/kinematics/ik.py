@@ -14,7 +14,7 @@ from faultarm.kinematics.geometry import _structure_problem
 from faultarm.kinematics.locked import locked_configuration
 from faultarm.kinematics.numeric import _numeric
 from faultarm.kinematics.solution import DEFAULT_TOL, IKSolution
-from faultarm.kinematics.task import _hint, _prepare, _Task
+from faultarm.kinematics.task import _check_solver, _hint, _prepare, _Task
 from faultarm.robot import Robot
 
 
@@ -40,7 +40,9 @@ def inverse_kinematics(
     ----------
     robot : Robot
     position : array_like, shape (3,)
-        End-effector point (origin of the last frame) in the base frame (m).
+        End-effector point (origin of the last frame) in the base frame (m); each coordinate
+        within ±``MAX_POSITION_M`` (1e6 m; a point farther is refused, one nearer but out of
+        reach is an answer with ``success`` False).
     pitch : float, optional
         q2 + q3 + q4 (rad), the paper's q234 (paper5 structure only; see the module docstring
         for how it orients the tool axis). None leaves it free (numerical solver).
@@ -77,13 +79,17 @@ def inverse_kinematics(
 
     Raises
     ------
-    ValueError
-        For invalid input, naming the argument (NaN or infinite position, pitch, yaw, locked
-        angle; wrong shapes; pitch/yaw for a robot without the paper5 structure).
+    IKError
+        (a ``ValueError``) for invalid input, naming the argument: a position, pitch, yaw or
+        locked angle that is not a finite real number (NaN, infinite, a string, bytes, a
+        complex number), a position coordinate beyond ``MAX_POSITION_M`` (1e6 m), wrong
+        shapes, pitch/yaw for a robot without the paper5 structure, a negative seed, a
+        non-integer ``n_starts`` or ``max_iter``, a tolerance that is not positive.
     """
     p, pitch, yaw, R, lk, br, geo = _prepare(
-        robot, position, pitch, yaw, orientation, locked, branch
+        robot, position, pitch, yaw, orientation, locked, branch, "inverse_kinematics"
     )
+    tol = _check_solver(seed, n_starts, max_iter, tol, "inverse_kinematics")
     if lk:
         return locked_configuration(
             robot,
@@ -100,14 +106,16 @@ def inverse_kinematics(
             max_iter=max_iter,
             tol=tol,
         )
-    if method not in ("auto", "closed-form", "numeric"):
-        raise ValueError(f"method: expected 'auto', 'closed-form' or 'numeric', got {method!r}")
+    if not isinstance(method, str) or method not in ("auto", "closed-form", "numeric"):
+        raise IKError(
+            f"inverse_kinematics: method: expected 'auto', 'closed-form' or 'numeric', got {method!r}"
+        )
     task = _Task(robot, geo, p, pitch, yaw, R, tol)
-    hint = _hint(robot, q0)
+    hint = _hint(robot, q0, "inverse_kinematics")
     closed_ok = geo is not None and pitch is not None and R is None
     if method == "closed-form" and not closed_ok:
-        raise ValueError(
-            "method: no closed form for this task ("
+        raise IKError(
+            "inverse_kinematics: method: no closed form for this task ("
             + (f"{_structure_problem(robot)}" if geo is None else "pitch not given")
             + ")"
         )

@@ -9,6 +9,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from faultarm.errors import IKError
 from faultarm.kinematics.closed_form import (
     _closed_form,
     _planar_solutions,
@@ -18,7 +19,7 @@ from faultarm.kinematics.closed_form import (
 from faultarm.kinematics.geometry import _into_limits, _wrapf, limit_violations
 from faultarm.kinematics.numeric import _numeric_priority
 from faultarm.kinematics.solution import DEFAULT_TOL, IKSolution, _finish, _with_reason
-from faultarm.kinematics.task import _hint, _prepare, _Task
+from faultarm.kinematics.task import _check_solver, _hint, _prepare, _Task
 from faultarm.robot import Robot
 
 
@@ -66,9 +67,9 @@ def locked_configuration(
     robot, position, pitch, yaw, branch, seed, orientation, q0, n_starts, max_iter, tol
         As :func:`inverse_kinematics`.
     locked : mapping {joint (1-based): angle (rad)}
-        Angles within the joints' limits (a ValueError otherwise).
+        Angles within the joints' limits (an IKError, a ValueError, otherwise).
     method : {"auto", "numeric", "closed-form"}
-        "numeric" skips the closed forms; "closed-form" raises a ValueError when the case has
+        "numeric" skips the closed forms; "closed-form" raises an IKError when the case has
         none.
 
     Returns
@@ -77,14 +78,15 @@ def locked_configuration(
         With ``level``, ``given_up`` (numbers) and a ``reason`` stating both.
     """
     p, pitch, yaw, R, lk, br, geo = _prepare(
-        robot, position, pitch, yaw, orientation, locked, branch
+        robot, position, pitch, yaw, orientation, locked, branch, "locked_configuration"
     )
+    tol = _check_solver(seed, n_starts, max_iter, tol, "locked_configuration")
     if not lk:
-        raise ValueError("locked: no joint locked (use inverse_kinematics)")
-    if method not in ("auto", "numeric", "closed-form"):
-        raise ValueError(f"method: expected 'auto' or 'numeric', got {method!r}")
+        raise IKError("locked_configuration: locked: no joint locked (use inverse_kinematics)")
+    if not isinstance(method, str) or method not in ("auto", "numeric", "closed-form"):
+        raise IKError(f"locked_configuration: method: expected 'auto' or 'numeric', got {method!r}")
     task = _Task(robot, geo, p, pitch, yaw, R, tol)
-    hint = _hint(robot, q0)
+    hint = _hint(robot, q0, "locked_configuration")
     for j, a in lk.items():
         hint[j - 1] = a
     closed = geo is not None and R is None and len(lk) == 1 and method != "numeric"
@@ -111,7 +113,7 @@ def locked_configuration(
         if sol is not None:
             return _with_reason(robot, sol, prefix=f"{sol.method}: ")
     if method == "closed-form":
-        raise ValueError("method: no closed form for this locked-joint case")
+        raise IKError("locked_configuration: method: no closed form for this locked-joint case")
     if geo is not None and pitch is not None:
         cf = _closed_form(robot, geo, _Task(robot, geo, p, pitch, yaw, None, tol), br, hint)
         extra.append(cf.q)

@@ -1,8 +1,10 @@
 """The inverse-kinematics task: the user's input checked and named, and the residual blocks
 and orientation cost the solvers work on.
 
-Every check raises a ``ValueError`` naming the argument (``position``, ``pitch``, ``locked[3]``,
-...), so a bad input never reaches a solver.
+Every check raises an :class:`~faultarm.errors.IKError` (a ``ValueError``) naming the function
+and the argument (``position``, ``pitch``, ``locked[3]``, ...), so a bad input never reaches a
+solver: a number is a finite real (not a string, bytes, a bool or a complex number), and a
+position is at most :data:`MAX_POSITION_M` from the base in each coordinate.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from faultarm.errors import IKError
 from faultarm.kinematics.geometry import (
     LIMIT_TOL,
     _deg,
@@ -21,104 +24,133 @@ from faultarm.kinematics.geometry import (
     arm_geometry,
 )
 from faultarm.robot import Robot
+from faultarm.tomlfile import argument, is_integer
+
+#: Largest coordinate of a target position (m): no arm reaches it, and the solvers' squares
+#: of a farther one overflow (1e308 gave numpy's RuntimeWarnings and a NaN configuration). A
+#: target within it but beyond the arm's reach is an answer, ``success`` False, "out of reach".
+MAX_POSITION_M = 1e6
 
 
-def _finite_scalar(x, name: str) -> float | None:
+def _finite_scalar(x, name: str, owner: str = "inverse_kinematics") -> float | None:
     if x is None:
         return None
-    try:
-        v = float(x)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: expected a number (rad), got {x!r}") from None
-    if not math.isfinite(v):
-        raise ValueError(f"{name}: must be finite, got {v}")
-    return v
+    return argument(owner, name, x, "number", IKError, unit="rad")
 
 
-def _check_position(position) -> np.ndarray:
-    p = np.asarray(position, dtype=float)
-    if p.shape != (3,):
-        raise ValueError(f"position: expected shape (3,), got {p.shape}")
-    if not np.all(np.isfinite(p)):
-        raise ValueError(f"position: must be finite, got {p.tolist()}")
-    return p.copy()
+def _check_position(position, owner: str = "inverse_kinematics") -> np.ndarray:
+    if isinstance(position, np.ndarray) and position.ndim != 1:
+        raise IKError(f"{owner}: position: expected shape (3,), got {position.shape}")
+    p = argument(
+        owner,
+        "position",
+        position,
+        "numbers",
+        IKError,
+        length=3,
+        unit="m",
+        min=-MAX_POSITION_M,
+        max=MAX_POSITION_M,
+    )
+    return np.array(p, dtype=float)
 
 
-def _check_orientation(orientation) -> np.ndarray | None:
+def _check_orientation(orientation, owner: str = "inverse_kinematics") -> np.ndarray | None:
     if orientation is None:
         return None
-    r = np.asarray(orientation, dtype=float)
-    if r.shape != (3, 3):
-        raise ValueError(f"orientation: expected a (3, 3) rotation matrix, got shape {r.shape}")
+    what = f"{owner}: orientation: expected a (3, 3) rotation matrix of real numbers"
+    if isinstance(orientation, (str, bytes)):
+        raise IKError(f"{what}, got {orientation!r:.60}")
+    try:
+        raw = np.asarray(orientation)
+    except (TypeError, ValueError):  # a ragged list
+        raise IKError(f"{what}, got {type(orientation).__name__}") from None
+    if raw.shape != (3, 3):
+        raise IKError(f"{what}, got shape {raw.shape}")
+    if raw.dtype.kind not in "iuf":  # not complex, bool, strings or objects
+        raise IKError(f"{what}, got elements of type {raw.dtype}")
+    r = raw.astype(float)
     if not np.all(np.isfinite(r)):
-        raise ValueError("orientation: must be finite")
-    if np.abs(r.T @ r - np.eye(3)).max() > 1e-6 or np.linalg.det(r) < 0:
-        raise ValueError("orientation: not a rotation matrix (RᵀR ≠ I or det R < 0)")
+        raise IKError(f"{owner}: orientation: must be finite")
+    with np.errstate(over="ignore", invalid="ignore"):  # huge entries: not a rotation below
+        bad = not np.abs(r.T @ r - np.eye(3)).max() <= 1e-6 or np.linalg.det(r) < 0
+    if bad:
+        raise IKError(f"{owner}: orientation: not a rotation matrix (RᵀR ≠ I or det R < 0)")
     return r.copy()
 
 
-def _check_locked(robot: Robot, locked) -> dict[int, float]:
+def _check_locked(robot: Robot, locked, owner: str = "inverse_kinematics") -> dict[int, float]:
     if locked is None:
         return {}
     if not isinstance(locked, Mapping):
-        raise ValueError(
-            f"locked: expected a mapping {{joint (1-based): angle (rad)}}, got {locked!r}"
+        raise IKError(
+            f"{owner}: locked: expected a mapping {{joint (1-based): angle (rad)}}, "
+            f"got {locked!r:.60}"
         )
     out: dict[int, float] = {}
     for j, a in locked.items():
-        if isinstance(j, bool) or not isinstance(j, int | np.integer) or not 1 <= j <= robot.n:
-            raise ValueError(f"locked: joint numbers are 1..{robot.n}, got {j!r}")
-        v = _finite_scalar(a, f"locked[{j}]")
+        if not is_integer(j) or not 1 <= j <= robot.n:
+            raise IKError(f"{owner}: locked: joint numbers are 1..{robot.n}, got {j!r:.60}")
+        v = _finite_scalar(a, f"locked[{j}]", owner)
         assert v is not None
         lo, hi = robot.lower_limits[j - 1], robot.upper_limits[j - 1]
         v2 = float(_into_limits(v, lo, hi))
         if not lo - LIMIT_TOL <= v2 <= hi + LIMIT_TOL:
-            raise ValueError(
-                f"locked[{j}]: {_deg(v)} is outside joint {j}'s limits [{_deg(lo)}, {_deg(hi)}]"
+            raise IKError(
+                f"{owner}: locked[{j}]: {_deg(v)} is outside joint {j}'s limits "
+                f"[{_deg(lo)}, {_deg(hi)}]"
             )
         out[int(j)] = v2
     return out
 
 
-def _check_branch(branch) -> int | str:
+def _check_branch(branch, owner: str = "inverse_kinematics") -> int | str:
     if isinstance(branch, str):
         b = branch.lower()
         if b in ("up", "down", "any"):
             return b
-        raise ValueError(f"branch: expected +1, -1, 'up', 'down' or 'any', got {branch!r}")
-    if branch in (1, -1):
+    elif is_integer(branch) and branch in (1, -1):
         return int(branch)
-    raise ValueError(f"branch: expected +1, -1, 'up', 'down' or 'any', got {branch!r}")
+    raise IKError(f"{owner}: branch: expected +1, -1, 'up', 'down' or 'any', got {branch!r:.60}")
 
 
-def _prepare(robot, position, pitch, yaw, orientation, locked, branch):
+def _check_solver(seed, n_starts, max_iter, tol, owner: str = "inverse_kinematics"):
+    """The numerical solver's settings: integers (seed >= 0, at least one start and one
+    iteration) and a positive tolerance."""
+    argument(owner, "seed", seed, "integer", IKError, min=0)
+    argument(owner, "n_starts", n_starts, "integer", IKError, min=0)
+    argument(owner, "max_iter", max_iter, "integer", IKError, min=1)
+    return argument(owner, "tol", tol, "number", IKError, min=0, min_open=True)
+
+
+def _prepare(robot, position, pitch, yaw, orientation, locked, branch, owner="inverse_kinematics"):
     if not isinstance(robot, Robot):
-        raise ValueError(f"robot: expected a faultarm.Robot, got {type(robot).__name__}")
-    p = _check_position(position)
-    pitch = _finite_scalar(pitch, "pitch")
-    yaw = _finite_scalar(yaw, "yaw")
-    R = _check_orientation(orientation)
-    lk = _check_locked(robot, locked)
-    br = _check_branch(branch)
+        raise IKError(f"{owner}: robot: expected a faultarm.Robot, got {type(robot).__name__}")
+    p = _check_position(position, owner)
+    pitch = _finite_scalar(pitch, "pitch", owner)
+    yaw = _finite_scalar(yaw, "yaw", owner)
+    R = _check_orientation(orientation, owner)
+    lk = _check_locked(robot, locked, owner)
+    br = _check_branch(branch, owner)
     geo = arm_geometry(robot)
     if geo is None and (pitch is not None or yaw is not None):
-        raise ValueError(
-            f"pitch/yaw: defined for the paper5 structure only ({robot.name}: "
+        raise IKError(
+            f"{owner}: pitch/yaw: defined for the paper5 structure only ({robot.name}: "
             f"{_structure_problem(robot)}); give orientation=R (3, 3) or leave them None"
         )
     if R is not None and (pitch is not None or yaw is not None):
-        raise ValueError("orientation: give either pitch/yaw or orientation, not both")
+        raise IKError(f"{owner}: orientation: give either pitch/yaw or orientation, not both")
     return p, pitch, yaw, R, lk, br, geo
 
 
-def _hint(robot: Robot, q0) -> np.ndarray:
+def _hint(robot: Robot, q0, owner: str = "inverse_kinematics") -> np.ndarray:
     lo, hi = robot.lower_limits, robot.upper_limits
     if q0 is None:
         return np.clip(np.zeros(robot.n), lo, hi)
-    q = np.asarray(q0, dtype=float)
-    if q.shape != (robot.n,) or not np.all(np.isfinite(q)):
-        raise ValueError(f"q0: expected finite shape ({robot.n},), got {q.shape}")
-    return q.copy()
+    if isinstance(q0, np.ndarray) and q0.ndim != 1:
+        raise IKError(f"{owner}: q0: expected finite shape ({robot.n},), got {q0.shape}")
+    q = argument(owner, "q0", q0, "numbers", IKError, n=robot.n, length="n", unit="rad")
+    return np.array(q, dtype=float)
 
 
 class _Task:
