@@ -223,3 +223,66 @@ class _no_warning:
 
     def __exit__(self, *exc):
         return self._w.__exit__(*exc)
+
+
+# --------------------------------------------------------------------------- design
+def _others(k, start=-8.0):
+    return [start - i for i in range(k)]
+
+
+@pytest.mark.parametrize(
+    "kw, match",
+    [
+        (
+            dict(controller_poles=[0.0, *_others(9)]),
+            r"^controller: every pole must have a negative real part, got 0 \(pole 1 of \[0, -8, ",
+        ),
+        (dict(controller_poles=[-1 - 1j, *_others(9)]), "^controller: complex pole -1-1j needs"),
+        (dict(controller_poles=["-7", *_others(9)]), "^controller: poles must be numbers .*'-7'"),
+        (dict(observer_poles=[b"-7", *_others(9, -40.0)]), "^observer: poles must be numbers"),
+        (dict(observer_poles=[True, *_others(9, -40.0)]), "^observer: poles must be numbers"),
+        (dict(controller_poles=np.array(["-7"] * 10)), "^controller: poles must be numbers"),
+        (dict(controller_poles={"a": -1.0}), "^controller: poles must be numbers"),
+        (
+            dict(controller_poles=[np.ones((2, 2)), *_others(9)]),
+            r"^controller: poles must be numbers \(1/s\), got array\(\[\[1., 1.\], \[1., 1.\]\]\)$",
+        ),
+        # far outside RK4's stability region at the step: refused before the placement, without
+        # numpy's overflow warnings in rk4_amplification
+        (
+            dict(observer_poles=[*_others(9, -40.0), -5e89]),
+            r"^dt = 0.0001 s is too large for the observer pole -5e\+89: .*reduce dt below",
+        ),
+        (dict(controller_poles=[-1e300, *_others(9)]), "too large for the controller pole -1e"),
+        (dict(controller_poles=[-3e4, *_others(9)]), "too large for the controller pole -30000"),
+        (dict(q_e=math.nan), "^design: q_e: expected a list of 5 numbers"),
+        (dict(dt=np.ones((2, 2))), r"^dt: must be a positive step size \(s\), got array\(\[\[1"),
+    ],
+)
+def test_design_refuses_bad_poles_in_one_line_without_warnings(robot, kw, match):
+    from faultarm.design import design
+    from faultarm.errors import DesignError
+
+    q_e = kw.pop("q_e", robot.configurations["operating_point"])
+    with _no_warning(), pytest.raises(DesignError, match=match) as e:
+        design(robot, q_e, **kw)
+    one_line(e)
+
+
+def test_rk4_amplification_is_inf_beyond_its_range_without_warnings():
+    from faultarm.design import rk4_amplification
+
+    with _no_warning():
+        amp = rk4_amplification(np.array([-1.0, -5e85, -5e85 + 1e85j, complex(np.nan, 0.0)]))
+    assert amp[0] == pytest.approx(abs(1 - 1 + 1 / 2 - 1 / 6 + 1 / 24))
+    assert np.all(np.isinf(amp[1:]))
+
+
+def test_design_keeps_fast_poles_inside_the_step():
+    """A pole at the edge of the region (-2.7 / dt) is still designed: the check refuses only
+    what the amplification check refused."""
+    from faultarm.design import design
+
+    r = faultarm.Robot.load("paper5")
+    d = design(r, r.configurations["operating_point"], observer_poles=[-2.7e4, *_others(9, -40.0)])
+    assert np.isfinite(d.L).all()

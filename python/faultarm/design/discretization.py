@@ -9,10 +9,20 @@ from __future__ import annotations
 
 import numpy as np
 
+#: Largest |z| = |h λ| inside the stability region of the classical RK4 method (|R(z)| <= 1):
+#: 2.96, on its boundary near the imaginary axis (2.785 on the negative real axis). A pole
+#: with |h λ| beyond it is unstable at that step whatever its direction.
+RK4_REACH = 2.97
+
 
 def rk4_amplification(z: np.ndarray) -> np.ndarray:
-    """|R(z)| of the classical RK4 method, R(z) = 1 + z + z²/2 + z³/6 + z⁴/24."""
-    return np.abs(1 + z + z**2 / 2 + z**3 / 6 + z**4 / 24)
+    """|R(z)| of the classical RK4 method, R(z) = 1 + z + z²/2 + z³/6 + z⁴/24; ``inf`` where
+    it overflows (a pole far outside the stability region, such as h λ = -5e85), without
+    numpy's RuntimeWarning."""
+    z = np.asarray(z)
+    with np.errstate(over="ignore", invalid="ignore"):
+        r = np.abs(1 + z + z**2 / 2 + z**3 / 6 + z**4 / 24)
+    return np.where(np.isfinite(r), r, np.inf)
 
 
 def zoh(F: np.ndarray, G: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:

@@ -5,27 +5,70 @@ says what is wrong instead of failing inside the algorithm.
 
 from __future__ import annotations
 
+import numbers
 import warnings
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
 from faultarm.errors import DesignError
 
 
+def pole_text(p: complex) -> str:
+    """A pole in a message: ``-7``, ``-3+2j``."""
+    p = complex(p)
+    return f"{p.real:g}" if p.imag == 0 else f"{p.real:g}{p.imag:+g}j"
+
+
+def poles_text(poles) -> str:
+    """Poles in a message, on one line (numpy prints an array over several)."""
+    return "[" + ", ".join(pole_text(x) for x in np.ravel(poles)) + "]"
+
+
+def _short(v) -> str:
+    r = " ".join(repr(v).split())
+    return r if len(r) <= 60 else r[:57] + "..."
+
+
+def _items(poles) -> list:
+    try:
+        return list(poles)
+    except TypeError:
+        return [poles]
+
+
+def _is_number(x) -> bool:
+    """A real or complex number (numpy's too, a 0-d array of one), not a bool."""
+    if isinstance(x, np.ndarray):
+        return x.ndim == 0 and x.dtype.kind in "iufc"
+    return isinstance(x, numbers.Number) and not isinstance(x, (bool, np.bool_))
+
+
 def _check_poles(poles: Sequence[complex], count: int, what: str, rank: int) -> np.ndarray:
-    if isinstance(poles, (str, bytes)):
-        raise DesignError(f"{what}: poles must be numbers (1/s), got {poles!r}")
+    if isinstance(poles, (str, bytes, Mapping)):
+        raise DesignError(f"{what}: poles must be numbers (1/s), got {_short(poles)}")
+    if isinstance(poles, np.ndarray):
+        if poles.dtype.kind not in "iufc":
+            raise DesignError(f"{what}: poles must be numbers (1/s), got {poles.dtype} elements")
+    else:
+        # a string '-1.0' or bytes b'1' converts to a number: refused as not a number
+        for x in _items(poles):
+            if not _is_number(x):
+                raise DesignError(f"{what}: poles must be numbers (1/s), got {_short(x)}")
     try:
         p = np.asarray(poles, dtype=complex)
     except (TypeError, ValueError):
-        raise DesignError(f"{what}: poles must be numbers (1/s), got {poles!r}") from None
+        raise DesignError(f"{what}: poles must be numbers (1/s), got {_short(poles)}") from None
     if p.shape != (count,):
         raise DesignError(f"{what}: {count} poles are needed, got {p.size}")
     if not np.all(np.isfinite(p)):
         raise DesignError(f"{what}: poles must be finite")
     if np.any(p.real >= 0):
-        raise DesignError(f"{what}: every pole must have a negative real part, got {p}")
+        k = int(np.flatnonzero(p.real >= 0)[0])
+        raise DesignError(
+            f"{what}: every pole must have a negative real part, got {pole_text(p[k])} "
+            f"(pole {k + 1} of {poles_text(p)})"
+        )
     for val in np.unique(p):
         mult = int(np.sum(np.isclose(p, val)))
         if mult > rank:
@@ -35,7 +78,7 @@ def _check_poles(poles: Sequence[complex], count: int, what: str, rank: int) -> 
             )
     for val in p:
         if val.imag != 0 and not np.any(np.isclose(p, np.conj(val))):
-            raise DesignError(f"{what}: complex pole {val} needs its conjugate")
+            raise DesignError(f"{what}: complex pole {pole_text(val)} needs its conjugate")
     return p
 
 
@@ -57,9 +100,12 @@ def place(
             warnings.filterwarnings("ignore", message="Convergence was not reached")
             K = np.asarray(control.place(A, B, p))
     except ValueError as e:
-        raise DesignError(f"{what}: pole placement failed: {e}") from None
+        raise DesignError(f"{what}: pole placement failed: {' '.join(str(e).split())}") from None
     got = np.sort_complex(np.linalg.eigvals(A - B @ K))
     want = np.sort_complex(p)
     if not np.allclose(got, want, rtol=1e-6, atol=1e-8 * max(1.0, np.abs(want).max())):
-        raise DesignError(f"{what}: pole placement missed the poles: asked {want}, got {got}")
+        raise DesignError(
+            f"{what}: pole placement missed the poles: asked {poles_text(want)}, "
+            f"got {poles_text(got)}"
+        )
     return K

@@ -16,10 +16,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from faultarm.design.controllability import controllability, uncontrollable_message
-from faultarm.design.discretization import rk4_amplification, zoh
+from faultarm.design.discretization import RK4_REACH, rk4_amplification, zoh
 from faultarm.design.linearization import Linearization, linearize
 from faultarm.design.observer import observer_gain
-from faultarm.design.placement import place
+from faultarm.design.placement import place, pole_text
 from faultarm.errors import DesignError
 from faultarm.robot import Robot
 from faultarm.tomlfile import argument, is_integer, is_real
@@ -154,13 +154,15 @@ def design(
     if not isinstance(robot, Robot):
         raise DesignError(f"design: robot must be a Robot, got {robot!r}")
     if not (is_real(dt) and math.isfinite(dt) and dt > 0):
-        raise DesignError(f"dt: must be a positive step size (s), got {dt!r}")
+        got = " ".join(repr(dt).split())[:60]
+        raise DesignError(f"dt: must be a positive step size (s), got {got}")
     q_e = np.array(argument("design", "q_e", q_e, "numbers", DesignError, n=robot.n, length="n"))
     locked = _joints("locked", locked, robot.n)
     sensors = _joints("sensors", sensors, robot.n)
     for name, p in (("controller_poles", controller_poles), ("observer_poles", observer_poles)):
         if isinstance(p, (str, bytes)) or not hasattr(p, "__len__"):
-            raise DesignError(f"design: {name}: expected a list of poles (1/s), got {p!r}")
+            raise DesignError(f"design: {name}: expected a list of poles (1/s), got {p!r:.60}")
+        _fast_for_the_step(name.split("_")[0], p, dt)
     lin = linearize(robot, q_e, locked)
     m = lin.n_free
     if len(controller_poles) != 2 * m and controller_poles is DEFAULT_CONTROLLER_POLES:
@@ -181,8 +183,9 @@ def design(
         if np.any(amp > 1.0):
             worst = eig[np.argmax(amp)]
             raise DesignError(
-                f"dt = {dt:g} s is too large for the {what} pole {worst:.4g}: an RK4 step would be "
-                f"unstable (|R(h λ)| = {amp.max():.3f} > 1); reduce dt below {2.78 / abs(worst):.3g} s"
+                f"dt = {dt:g} s is too large for the {what} pole {pole_text(worst)}: an RK4 step "
+                f"would be unstable (|R(h λ)| = {amp.max():.3f} > 1); reduce dt below "
+                f"{2.78 / abs(worst):.3g} s"
             )
     F = lin.A - L @ Cs
     G = np.hstack([lin.B, L])
@@ -198,6 +201,25 @@ def design(
         observer_phi=phi,
         observer_gamma=gamma,
     )
+
+
+def _fast_for_the_step(what: str, poles, dt: float) -> None:
+    """Refuse a requested pole too fast for an RK4 step of ``dt`` in any direction
+    (|dt λ| > :data:`~faultarm.design.discretization.RK4_REACH`) before it is placed: such a
+    pole (-5e89) gave gains of 1e178 and numpy's overflow warnings. The poles' other problems
+    (type, count, sign, conjugates) are :func:`~faultarm.design.place`'s."""
+    try:
+        p = np.asarray(poles, dtype=complex).ravel()
+    except (TypeError, ValueError):
+        return
+    p = p[np.isfinite(p) & (p.real < 0)]
+    if p.size and np.abs(p).max() * dt > RK4_REACH:
+        worst = p[np.argmax(np.abs(p))]
+        raise DesignError(
+            f"dt = {dt:g} s is too large for the {what} pole {pole_text(worst)}: an RK4 step "
+            f"would be unstable (|h λ| = {abs(worst) * dt:.3g}, outside its stability region, "
+            f"|h λ| <= {RK4_REACH:g}); reduce dt below {2.78 / abs(worst):.3g} s"
+        )
 
 
 def _joints(name: str, joints, n: int) -> list[int] | None:
