@@ -6,6 +6,7 @@ a plain ValueError from deep inside or a run that never ends; nonsense is not ac
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -23,6 +24,9 @@ def robot():
 @pytest.fixture(scope="module")
 def goal(robot):
     return Goal.from_configuration(robot, robot.configurations["operating_point"], hold=0.1)
+
+
+MODELS = Path(faultarm.__file__).parent / "models"
 
 
 def one_line(e: pytest.ExceptionInfo) -> str:
@@ -286,3 +290,60 @@ def test_design_keeps_fast_poles_inside_the_step():
     r = faultarm.Robot.load("paper5")
     d = design(r, r.configurations["operating_point"], observer_poles=[-2.7e4, *_others(9, -40.0)])
     assert np.isfinite(d.L).all()
+
+
+# ---------------------------------------------------------------------------- FMECA
+def _chart_with(old: str, new: str) -> str:
+    text = (MODELS / "fmeca.toml").read_text()
+    assert old in text
+    return text.replace(old, new, 1)
+
+
+@pytest.mark.parametrize(
+    "new, match",
+    [
+        # was an OverflowError (a list of the joints 1..n)
+        ("n_joints = 50000000000000000000000000", r"n_joints: required, an integer in 1\.\.7"),
+        ("n_joints = 500", r"n_joints: required, an integer in 1\.\.7 .*got 500"),  # accepted
+        ("n_joints = 4", "n_joints: 4, but the robot 'paper5' has 5 joints"),
+        ("n_joints = 7", "n_joints: 7, but the robot 'paper5' has 5 joints"),
+        ("n_joints = -5", r"n_joints: required, an integer in 1\.\.7"),
+        ("n_joints = 5.0", r"n_joints: required, an integer in 1\.\.7"),
+    ],
+)
+def test_fmeca_n_joints(new, match):
+    from faultarm.errors import FMECAError
+    from faultarm.fmeca.chart import FMECAChart
+
+    text = _chart_with("n_joints = 5", new)
+    line = text[: text.index(new)].count("\n") + 1
+    with pytest.raises(FMECAError, match=f"^chart.toml: line {line}: {match}") as e:
+        FMECAChart.from_toml(text, "chart.toml")
+    one_line(e)
+
+
+def test_fmeca_n_joints_of_a_free_robot_label_is_any_count_up_to_seven():
+    from faultarm.fmeca.chart import FMECAChart
+
+    text = _chart_with('robot = "paper5"', 'robot = "my arm"')
+    assert FMECAChart.from_toml(text.replace("n_joints = 5", "n_joints = 7", 1)).n_joints == 7
+
+
+def test_fmeca_causes_must_be_a_list():
+    """``causes = "home"``, a string where a list of causes is meant, was accepted."""
+    from faultarm.errors import FMECAError
+    from faultarm.fmeca.chart import FMECAChart
+
+    old = 'causes = ["EMI on the signal lines"'
+    text = (MODELS / "fmeca.toml").read_text()
+    start = text.index(old)
+    end = text.index("\n", start)
+    text = text[:start] + 'causes = "home"' + text[end:]
+    line = text[:start].count("\n") + 1
+    with pytest.raises(
+        FMECAError,
+        match=rf"^chart.toml: line {line}: rows\[0\] .*causes: expected a non-empty list of "
+        "strings, got 'home'",
+    ) as e:
+        FMECAChart.from_toml(text, "chart.toml")
+    one_line(e)

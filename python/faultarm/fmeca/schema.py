@@ -30,15 +30,16 @@ criticality
 
 File format
 -----------
-Top level: ``n_joints`` (int, required), ``title``, ``robot``, ``description`` (strings,
-optional), ``occurrence_rank_thresholds_fit`` (optional), and ``[[rows]]``. Each row holds the
-fields of :data:`REQUIRED_FIELDS`; the rate as exactly one of ``rate_fit`` (FIT) or
-``rate_per_hour`` (1/h); ``parameters`` (a table) when the fault model has parameters, each
-value a number or a list of numbers (magnitudes, one campaign scenario each); ``reason`` when
-``fault_model = "not_simulated"``. Per-joint components (:data:`PER_JOINT_COMPONENTS`) take
-``joints`` (a list, default all joints) or ``joint``; the chart is expanded into one row per
-joint, and ``[rows.joint_overrides.N]`` replaces fields for joint N. System components
-(:data:`SYSTEM_COMPONENTS`) have no joint.
+Top level: ``n_joints`` (int in 1..7, required; the embedded robot's joint count when ``robot``
+names one), ``title``, ``robot``, ``description`` (strings, optional),
+``occurrence_rank_thresholds_fit`` (optional), and ``[[rows]]``. Each row holds the fields of
+:data:`REQUIRED_FIELDS` (``causes`` a non-empty list of strings); the rate as exactly one of
+``rate_fit`` (FIT) or ``rate_per_hour`` (1/h); ``parameters`` (a table) when the fault model has
+parameters, each value a number or a list of numbers (magnitudes, one campaign scenario each);
+``reason`` when ``fault_model = "not_simulated"``. Per-joint components
+(:data:`PER_JOINT_COMPONENTS`) take ``joints`` (a list, default all joints) or ``joint``; the
+chart is expanded into one row per joint, and ``[rows.joint_overrides.N]`` replaces fields for
+joint N. System components (:data:`SYSTEM_COMPONENTS`) have no joint.
 
 Errors are :class:`FMECAError` naming the file, the row (its index in ``rows``, component and
 failure mode, and the joint of a per-joint override) and the field.
@@ -52,6 +53,7 @@ from typing import Any
 
 from faultarm.errors import FMECAError
 from faultarm.faults import FAULT_MODELS as _REGISTRY
+from faultarm.robot import EMBEDDED, Robot
 from faultarm.tomlfile import line_of, where
 
 # ------------------------------------------------------------------------------- vocabulary
@@ -138,6 +140,23 @@ MEASURED_COLUMNS: tuple[str, ...] = (
 # ------------------------------------------------------------------------------- parsing
 
 
+#: Most joints of a chart: the core simulates serial chains of 1 to 7 revolute joints.
+MAX_JOINTS = 7
+
+
+def _embedded_joints(name: Any) -> int | None:
+    """The joint count of the embedded robot ``name`` (``"paper5"``), None for any other name
+    (a chart's ``robot`` may be a free label)."""
+    if not isinstance(name, str) or name not in EMBEDDED:
+        return None
+    return Robot.load(name).n
+
+
+def _got(v: Any) -> str:
+    r = " ".join(repr(v).split())
+    return r if len(r) <= 60 else r[:57] + "..."
+
+
 def is_num(x: Any) -> bool:
     return isinstance(x, (int, float)) and not isinstance(x, bool)
 
@@ -165,13 +184,20 @@ def parse_chart(data: Mapping[str, Any], source: str, text: str = "") -> dict[st
             f"allowed: {', '.join(_TOP_LEVEL)}"
         )
     n = data.get("n_joints")
-    if not (isinstance(n, int) and not isinstance(n, bool) and n >= 1):
+    if not (isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= MAX_JOINTS):
         raise FMECAError(
-            f"{_at(source, text, 'n_joints')}: n_joints: required, a positive integer, got {n!r}"
+            f"{_at(source, text, 'n_joints')}: n_joints: required, an integer in "
+            f"1..{MAX_JOINTS} (a serial chain of the core), got {_got(n)}"
         )
     for k in ("title", "robot", "description"):
         if k in data and not isinstance(data[k], str):
-            raise FMECAError(f"{_at(source, text, k)}: {k}: expected a string, got {data[k]!r}")
+            raise FMECAError(f"{_at(source, text, k)}: {k}: expected a string, got {_got(data[k])}")
+    robot_n = _embedded_joints(data.get("robot", ""))
+    if robot_n is not None and n != robot_n:
+        raise FMECAError(
+            f"{_at(source, text, 'n_joints')}: n_joints: {n}, but the robot "
+            f"{data['robot']!r} has {robot_n} joints"
+        )
     thr = data.get("occurrence_rank_thresholds_fit", OCCURRENCE_THRESHOLDS_FIT)
     if (
         not isinstance(thr, (list, tuple))
@@ -342,16 +368,13 @@ def _build_row(
         return v
 
     causes_raw = d["causes"]
-    if isinstance(causes_raw, str):
-        causes_raw = [causes_raw]
     if (
         not isinstance(causes_raw, list)
         or not causes_raw
         or not all(isinstance(c, str) and c.strip() for c in causes_raw)
     ):
-        raise fail(
-            "causes", f"expected a string or a non-empty list of strings, got {d['causes']!r}"
-        )
+        # a string is refused too: "home" is not a list of causes
+        raise fail("causes", f"expected a non-empty list of strings, got {_got(d['causes'])}")
     causes = tuple(c.strip() for c in causes_raw)
 
     # failure rate
