@@ -1,4 +1,4 @@
-"""Test oracle: the isolation rule of ``rust/decision.rs`` written again in Python, on a
+"""Test oracle: the isolation rule of ``rust/decision/`` written again in Python, on a
 recorded run, so that tests can check the core against an independent reading of the rule.
 
 It is not part of the package: the core holds the only implementation that runs. Every test
@@ -43,7 +43,7 @@ def proposed_isolation(
     from_t: float = 0.0,
 ) -> IsolationDecision:
     """Reference implementation in Python, on a recorded run, of the isolation rule that
-    ``rust/decision.rs`` runs per step (every test below uses only past samples); the tests
+    ``rust/decision/`` runs per step (every test below uses only past samples); the tests
     check that the two agree.
 
     Detection: the first sample (t ≥ ``from_t``) where a momentum, innovation or bank channel
@@ -121,7 +121,7 @@ def proposed_isolation(
     k0 = max(kp - int(round(2.5e-4 / h)), kd)
     g = float(np.abs(result.r_momentum[k0 : kp + 1, j]).mean() / thr_m[j] / P[j])
     tp = float(t[kp])
-    if g >= 0.75:  # PERSISTENT_RATIO of rust/decision.rs
+    if g >= 0.75:  # the rule's PERSISTENT_RATIO (rust/decision/rules.rs)
         return IsolationDecision(td, prov, ("actuator", j + 1, tp), "persistent")
     if (inn[kd : kp + 1, j] > 1.0).any():
         return IsolationDecision(td, prov, ("actuator", j + 1, tp), "decaying, abrupt stop")

@@ -239,7 +239,7 @@ def test_joint_locked_during_motion(robot, d, x_home, ideal):
 
 
 def test_two_joints_locked_at_the_same_instant(robot, d, x_home, ideal):
-    """KNOWN BUG (rust/sim.rs, Simulation::apply_locks): when two joints lock in the same
+    """KNOWN BUG (rust/sim/mod.rs, Simulation::apply_locks): when two joints lock in the same
     step, the impulse of the second is computed with the first one free (``free`` is built
     from ``locked_prev``, which is only updated after the loop), so it gives the first joint a
     velocity again. Here joints 2 and 4 jam together at 0.2 s: joint 2 is recorded at
@@ -399,7 +399,7 @@ def test_failed_reconfigure_leaves_the_run_untouched(robot, d, x_home):
 
 
 def test_failed_reconfigure_keeps_the_python_side_design(robot, d, x_home):
-    """KNOWN BUG (python/faultarm/simulate.py, ClosedLoop.reconfigure): ``self.design`` (and
+    """KNOWN BUG (python/faultarm/simulation/closed_loop.py, ClosedLoop.reconfigure): ``self.design`` (and
     ``self.decision``) are assigned before the core accepts the new configuration, so after a
     refused reconfigure ClosedLoop.design is the refused design while the core still runs the
     old one (and ClosedLoop.estimate() reads the core's z with the refused design's matrices)."""
@@ -486,7 +486,7 @@ def test_segmented_run_equals_one_run(robot, d, x_home, one_run, reconfigure):
 
 
 def test_segmented_run_keeps_the_record_grid(robot, d, x_home):
-    """KNOWN BUG (rust/sim.rs, Simulation::run): rows are kept when the step index *within the
+    """KNOWN BUG (rust/sim/step.rs, Simulation::run): rows are kept when the step index *within the
     segment* is a multiple of record_every (``k % every``), not the global step
     (``self.step % every``). With record_every = 7 and a boundary at step 3000 the joined
     result has rows 2996, 3000, 3007, ... (a 4-step gap) while one run has 2996, 3003, ...;

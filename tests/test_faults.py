@@ -14,6 +14,7 @@ from faultarm.faults import (
     fault_class,
     fault_model,
 )
+from faultarm.fdi import FDISetup
 from faultarm.fdi.signatures import EQUIVALENT_INPUT
 
 
@@ -44,11 +45,19 @@ def test_file_keys_say_their_unit(kind):
     assert m.nominal >= 0.0 and (m.parameter is not None or m.nominal == 0.0)
 
 
-def test_every_model_builds_a_fault_in_the_cores_form():
-    # (kind, 0-based joint, onset, end, value): what rust/python.rs reads
+def test_the_core_builds_every_registered_model_and_refuses_others(paper5):
+    # each registered kind, in the form Fault.to_core gives it, is accepted by the core's
+    # configuration reader (rust/python/config.rs); a kind the registry lacks is refused
+    setup = FDISetup.default(paper5)
     for kind, m in FAULT_MODELS.items():
-        f = Fault(kind, 1, 0.1, m.nominal)
-        assert f.to_core()[0] == kind and f.fault_class == m.fault_class
+        f = Fault(kind, 2, 0.1, m.nominal)
+        assert f.to_core() == (kind, 1, 0.1, math.inf, m.nominal)
+        sim = _core.Simulation(paper5._core, setup.config([f]), setup.x0, setup.z0)
+        assert sim.t == 0.0
+    config = setup.config([])
+    config["faults"] = [("sensor_melt", 1, 0.1, math.inf, 0.0)]
+    with pytest.raises(ValueError, match="unknown fault kind `sensor_melt`"):
+        _core.Simulation(paper5._core, config, setup.x0, setup.z0)
 
 
 def test_unknown_kind_names_the_known_ones():

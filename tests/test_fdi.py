@@ -8,7 +8,7 @@ Two trajectories:
 * ``MOTION_START``: the same with the tool roll at 0.5 rad, so that every joint moves during
   the transient (a stuck encoder or a jam needs motion to be observable).
 
-Isolation is scored twice: the Rust core's decision (``rust/decision.rs``, what campaigns
+Isolation is scored twice: the Rust core's decision (``rust/decision/``, what campaigns
 measure), and the rule proposed for it (``tests/isolation_oracle.py``, run on the
 recorded residuals). Pairs that genuinely fail are marked ``xfail(strict=True)`` with the
 reason, so a fix in the core turns them into XPASS failures and the marks must go.
@@ -77,7 +77,7 @@ STUCK_IS_JAM = (
     "separates them within the isolation window"
 )
 
-#: the core implements the proposed rule (rust/decision.rs): the same pairs fail, for the
+#: the core implements the proposed rule (rust/decision/): the same pairs fail, for the
 #: same structural reason
 CORE_XFAIL_MOTION = {("sensor_stuck", j): STUCK_IS_JAM for j in (1, 4, 5)}
 CORE_XFAIL_REST: dict = {}

@@ -1,4 +1,4 @@
-"""Type stubs of the compiled core (faultarm._core, built from rust/python.rs)."""
+"""Type stubs of the compiled core (faultarm._core, built from rust/python/)."""
 
 from typing import Any, final
 

@@ -103,12 +103,9 @@ def fault_model(kind: str) -> FaultModel:
 
 
 def fault_class(kind: str) -> str:
-    """``"sensor"`` or ``"actuator"`` for a fault model of the simulator."""
-    if kind not in FAULT_MODELS:
-        raise ValueError(
-            f"fault_class: unknown fault model {kind!r}; known: {', '.join(FAULT_MODELS)}"
-        )
-    return FAULT_MODELS[kind].fault_class
+    """``"sensor"`` or ``"actuator"`` for a fault model of the simulator (ScenarioError for
+    an unknown kind, as :func:`fault_model`)."""
+    return fault_model(kind).fault_class
 
 
 @dataclass(frozen=True)

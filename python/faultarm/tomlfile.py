@@ -61,15 +61,6 @@ def line_of(text: str, key: str, table: str | None = None, index: int = 0) -> in
     return header_line
 
 
-def first_line_of(text: str, key: str) -> int | None:
-    """1-based line of the first ``key = ...`` in any table; None when there is none (for
-    messages that know the key but not its table)."""
-    for k, raw in enumerate(text.splitlines(), start=1):
-        if raw.split("#")[0].split("=")[0].strip() == key:
-            return k
-    return None
-
-
 def where(path: object, line: int | None) -> str:
     """``"path: line N"``, or ``"path"`` when the line is not known."""
     return f"{path}: line {line}" if line else f"{path}"
@@ -420,7 +411,6 @@ class FileContext:
 
 __all__ = [
     "line_of",
-    "first_line_of",
     "where",
     "Key",
     "KeyProblem",

@@ -37,6 +37,7 @@ from faultarm.accommodation.report import (
 from faultarm.accommodation.supervisor import run_task
 from faultarm.accommodation.task import Goal, Task
 from faultarm.fdi import default_decision  # its home is faultarm.fdi; kept here for one release
+from faultarm.kinematics import DEG  # noqa: F401 (0.1's accommodation.DEG, kept for one release)
 
 __all__ = [
     "Goal",

@@ -146,7 +146,7 @@ class AccommodationResult:
     Attributes
     ----------
     robot : the plant; task : the task.
-    result : the whole run as one :class:`~faultarm.simulate.SimulationResult` (segments
+    result : the whole run as one :class:`~faultarm.simulation.SimulationResult` (segments
         concatenated, no gap, no repeated sample).
     timeline : events in time order (:class:`TimelineEvent`).
     goals : one :class:`GoalReport` per goal.

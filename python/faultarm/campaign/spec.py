@@ -404,7 +404,7 @@ class CampaignSpec:
     robot, start, operating_point, dt, counts_per_rev, noise_counts : the scenario
         (:meth:`faultarm.fdi.FDISetup.default`).
     nonlinear_observer, momentum_gain, bank, velocity_source : residual generators
-        (:class:`faultarm.simulate.Residuals`).
+        (:class:`faultarm.simulation.Residuals`).
     parameter_error : relative error of the model the residual generators use (0.05: 5 %),
         ``parameter_error_seed`` its signs.
     calibration_runs, calibration_duration (default ``duration``), margin, floors : the

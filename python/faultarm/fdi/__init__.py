@@ -1,6 +1,6 @@
 """Fault detection and isolation on all joints: set-up, thresholds, isolation, signatures.
 
-Residual families (computed per step in the Rust core, see ``rust/decision.rs``):
+Residual families (computed per step in the Rust core, see ``rust/decision/``):
 
 * ``momentum`` (N m): generalized-momentum residual, ṙ = K_O (τ_f − r) for a joint torque
   fault τ_f; one decoupled channel per joint. Its velocity comes from the nonlinear observer.

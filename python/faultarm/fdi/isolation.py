@@ -1,8 +1,8 @@
-"""Isolation as the core decides it (``rust/decision.rs``), read back and scored.
+"""Isolation as the core decides it (``rust/decision/``), read back and scored.
 
 The decision and isolation logic runs per step in the Rust core: detection on the first
 channel above its threshold, isolation to the class (sensor, actuator) and the joint by which
-families fired (the jump, coupling and persistence rules of ``rust/decision.rs``). Python keeps
+families fired (the jump, coupling and persistence rules of ``rust/decision/``). Python keeps
 no copy of the rule. :func:`summary_events` reads a core summary with 1-based joints;
 :func:`isolation_table` runs every (fault type, joint) pair once and scores the core's
 isolation against the truth (:func:`~faultarm.faults.expected_isolation`).

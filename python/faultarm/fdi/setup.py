@@ -145,7 +145,7 @@ class FDISetup:
         thresholds: Mapping[str, Any] | None = None,
         record_every: int = 1,
     ) -> dict:
-        """The configuration dict of one run, as :class:`~faultarm.simulate.ClosedLoop` builds it."""
+        """The configuration dict of one run, as :class:`~faultarm.simulation.ClosedLoop` builds it."""
         return core_config(
             self.design,
             sensors=replace(self.sensors, seed=int(seed)),
@@ -163,7 +163,7 @@ class FDISetup:
         thresholds: Mapping[str, Any] | None = None,
         record_every: int = 1,
     ) -> ClosedLoop:
-        """A :class:`~faultarm.simulate.ClosedLoop` of one run (full time series)."""
+        """A :class:`~faultarm.simulation.ClosedLoop` of one run (full time series)."""
         res = self.residuals
         if self.residual_model is not None:
             res = replace(res, model=self.residual_model)

@@ -2,7 +2,7 @@
 trajectories and voltages.
 
 The functions read the arrays of a result duck-typed (``t``, ``q``, ``v_applied``, the residual
-arrays, ``detection``): anything shaped like :class:`faultarm.simulate.SimulationResult` draws.
+arrays, ``detection``): anything shaped like :class:`faultarm.simulation.SimulationResult` draws.
 """
 
 from __future__ import annotations

@@ -145,7 +145,7 @@ class Decision:
     persistence : time after detection of the test that confirms a provisional isolation (s).
     jump_ratio : innovation ratio (|r| / threshold) of a measurement jump.
 
-    The isolation rules are in the module doc of ``rust/decision.rs``: ``isolation`` is the
+    The isolation rules are in the module doc of ``rust/decision/``: ``isolation`` is the
     first answer, ``confirmed`` the final one.
     """
 
