@@ -213,6 +213,11 @@ impl Simulation {
         ))
     }
 
+    /// Bytes the record of `steps` steps takes, keeping every `every`-th one.
+    fn record_bytes(&self, steps: f64, every: f64) -> f64 {
+        ((steps / every).floor() + 1.0) * 8.0 * self.record_row_values() as f64
+    }
+
     /// Refuse a run of `steps` whose record would take more than `limits.max_record_bytes`,
     /// saying how much it would need and how to reduce it.
     fn check_record(&self, steps: usize) -> Result<(), SimError> {
@@ -220,8 +225,7 @@ impl Simulation {
             return Ok(());
         }
         let every = self.cfg.record_every as f64;
-        let row = 8.0 * self.record_row_values() as f64;
-        let need = |every: f64| ((steps as f64 / every).floor() + 1.0) * row;
+        let need = |every: f64| self.record_bytes(steps as f64, every);
         let max = self.limits.max_record_bytes as f64;
         if need(every) <= max {
             return Ok(());
@@ -261,9 +265,18 @@ impl Simulation {
         let steps = ((t_end - self.t) / self.cfg.dt - 1e-9).ceil().max(0.0);
         let max = self.limits.max_steps.min(RunLimits::STEPS_CEILING);
         if steps.is_nan() || steps > max as f64 || steps > usize::MAX as f64 {
+            // what the record would take, for a run that keeps one
+            let memory = if self.peaks.is_none() && !steps.is_nan() {
+                format!(
+                    " (its record would need {} of memory)",
+                    bytes_text(self.record_bytes(steps, self.cfg.record_every as f64))
+                )
+            } else {
+                String::new()
+            };
             return Err(SimError::Limit(format!(
-                "t_end = {} s is {} steps of dt = {} s from t = {} s, more than max_steps = {}: \
-                 shorten the horizon, or lengthen the step",
+                "t_end = {} s is {} steps of dt = {} s from t = {} s, more than max_steps = \
+                 {}{memory}: shorten the horizon, or lengthen the step",
                 num(t_end),
                 num(steps),
                 num(self.cfg.dt),

@@ -92,9 +92,16 @@ fn a_run_of_too_many_steps_is_refused_before_it_starts() {
             m.contains("max_steps = 1e+10") && m.contains("shorten"),
             "{m}"
         );
+        // and what its record would take: 1e13 samples of 66 values of 8 bytes = 4,802 TiB
+        assert!(m.contains(" TiB of memory)"), "{m}");
         assert!(start.elapsed().as_secs_f64() < 0.1);
         assert_eq!((s.step, s.t), (0, 0.0), "nothing ran");
     }
+    // a run without a record names no memory
+    let mut s = sim(1e-4, vec![]);
+    s.peaks = Some(Peaks::new(0.0, f64::INFINITY));
+    let m = message(s.run(1e9, false, false).unwrap_err());
+    assert!(m.contains("max_steps") && !m.contains("memory"), "{m}");
     // the ceiling can be raised (up to 2^53, where the clock stops counting steps exactly)
     let mut s = sim(1e-4, vec![]);
     s.limits.max_steps = u64::MAX;
