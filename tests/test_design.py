@@ -530,3 +530,28 @@ def test_the_uncontrollable_message_names_the_modes():
         "(A, B) is not controllable: the staircase form reaches 2 of 3 states; the modes at "
         "-3 (1/s) cannot be moved"
     )
+
+
+def test_designs_from_several_threads_leave_the_warning_filters_as_they_were(paper5):
+    import threading
+    import warnings
+
+    q_e = paper5.configurations["operating_point"]
+    before = list(warnings.filters)
+    gains, errors = [], []
+
+    def work():
+        try:
+            for _ in range(3):
+                gains.append(design(paper5, q_e).K)
+        except Exception as e:  # pragma: no cover - reported below
+            errors.append(e)
+
+    threads = [threading.Thread(target=work) for _ in range(6)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert not errors
+    assert warnings.filters == before
+    assert all(np.array_equal(k, gains[0]) for k in gains) and len(gains) == 18

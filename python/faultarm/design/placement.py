@@ -6,6 +6,7 @@ says what is wrong instead of failing inside the algorithm.
 from __future__ import annotations
 
 import numbers
+import threading
 import warnings
 from collections.abc import Mapping, Sequence
 
@@ -82,6 +83,10 @@ def _check_poles(poles: Sequence[complex], count: int, what: str, rank: int) -> 
     return p
 
 
+#: Serializes the placements' changes of the process-wide warning filters.
+_WARNINGS_LOCK = threading.Lock()
+
+
 def place(
     A: np.ndarray, B: np.ndarray, poles: Sequence[complex], what: str = "controller"
 ) -> np.ndarray:
@@ -89,14 +94,16 @@ def place(
 
     python-control's ``place`` (scipy's YT method) may warn that its robustness iteration did
     not converge; the poles are placed all the same, so the warning is silenced and the
-    eigenvalues are checked instead.
+    eigenvalues are checked instead. The warning filter is process-wide state that
+    ``catch_warnings`` saves and restores, so the placements hold a lock around it: designs
+    run from several threads do not undo each other's filters.
     """
     # imported here: python-control takes 1-2 s to import, and `import faultarm` stays fast
     import control
 
     p = _check_poles(poles, A.shape[0], what, np.linalg.matrix_rank(B))
     try:
-        with warnings.catch_warnings():
+        with _WARNINGS_LOCK, warnings.catch_warnings():
             warnings.filterwarnings("ignore", message="Convergence was not reached")
             K = np.asarray(control.place(A, B, p))
     except ValueError as e:
