@@ -376,7 +376,8 @@ def test_core_validates_its_configuration(robot, d, x_home):
         make(record_every=0)
     with pytest.raises(ValueError, match="z0"):
         _core.Simulation(robot._core, core_config(robot, d), x_home, z0[:8])
-    dec = Decision(thresholds={"luenberger": -1.0}).to_core(5, [True] * 5)
+    dec = Decision(thresholds={"luenberger": 1.0}).to_core(5, [True] * 5)
+    dec["thresholds"]["luenberger"] = -np.ones(5)  # Decision itself refuses it
     with pytest.raises(ValueError, match="positive"):
         make(decision=dec)
 

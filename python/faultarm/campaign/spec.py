@@ -380,6 +380,36 @@ def _validate(values: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
+#: the field blamed for the core's refusal of a run's configuration, by the entry its
+#: message names (``residuals.bank: ω_s × dt = ... exceeds ...``); gains are bounded by dt
+_CORE_ENTRIES = {
+    "residuals.bank": "bank",
+    "residuals.momentum_gain": "momentum_gain",
+    "residuals.nonlinear_observer": "nonlinear_observer",
+    "residuals.velocity_source": "velocity_source",
+    "residuals.model": "parameter_error",
+    "sensors.resolution": "counts_per_rev",
+    "sensors.noise_std": "noise_counts",
+    "sensors.seed": "seed",
+    "decision.hold": "hold",
+    "decision.isolation_window": "isolation_window",
+}
+
+
+def _check_run(spec: CampaignSpec) -> None:
+    """The configuration of one run of ``spec`` built once and handed to the core, which
+    checks it (the gains against the step, among others): :class:`_Bad` naming the key the
+    core's message blames (``dt`` when it names none of the spec's keys)."""
+    try:
+        spec.setup().closed_loop()
+    except (ValueError, ArithmeticError) as e:
+        msg = " ".join(str(e).split())
+        entry, _, rest = msg.partition(": ")
+        if entry in _CORE_ENTRIES:  # the spec's key is named in front of the message
+            raise _Bad(_CORE_ENTRIES[entry], rest, ("dt",)) from None
+        raise _Bad("dt", msg) from None
+
+
 @dataclass(frozen=True)
 class CampaignSpec:
     """What a campaign runs. Every field has a default; :meth:`from_toml` reads a spec file
@@ -458,10 +488,11 @@ class CampaignSpec:
     def __post_init__(self):
         try:
             norm = _validate({f.name: getattr(self, f.name) for f in fields(self)})
+            for k, v in norm.items():
+                object.__setattr__(self, k, v)
+            _check_run(self)
         except _Bad as e:
             raise ScenarioError(f"campaign spec: key `{e.name}`: {e.msg}") from None
-        for k, v in norm.items():
-            object.__setattr__(self, k, v)
 
     # -------------------------------------------------------------- reading
     @classmethod
@@ -524,6 +555,12 @@ class CampaignSpec:
             flat["robot"] = _resolve_robot(flat["robot"], base)
         try:
             norm = _validate({**_defaults(), **flat})
+            # every field is checked and normalised: the spec as __post_init__ would make it,
+            # without checking it twice
+            spec = object.__new__(cls)
+            for k, v in norm.items():
+                object.__setattr__(spec, k, v)
+            _check_run(spec)
         except _Bad as e:
             given = next((f for f in (e.field, *e.also) if f in located), None)
             if given is None:  # a default against another default: name the field's own key
@@ -534,7 +571,7 @@ class CampaignSpec:
             if e.sub is not None and given == e.field:
                 key = f"{key}.{e.sub}"
             raise ctx.error(key, e.msg, section) from None
-        return cls(**{k: v for k, v in norm.items() if k in flat})
+        return spec
 
     @classmethod
     def from_fmeca(cls, chart=None, **kw) -> CampaignSpec:

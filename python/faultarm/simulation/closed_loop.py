@@ -15,13 +15,15 @@ from __future__ import annotations
 
 import numbers
 from collections.abc import Iterable
+from contextlib import contextmanager
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from faultarm import _core
+from faultarm.errors import ScenarioError
 from faultarm.faults import Fault
-from faultarm.robot import Robot, as_real
+from faultarm.robot import Robot
 from faultarm.simulation.config import (
     MAX_RECORD_BYTES,
     MAX_STEPS,
@@ -29,11 +31,46 @@ from faultarm.simulation.config import (
     Residuals,
     Sensors,
     core_config,
+    refuse_complex,
 )
 from faultarm.simulation.result import LimitEvent, SimulationResult, _result_from
+from faultarm.tomlfile import argument
 
 if TYPE_CHECKING:
     from faultarm.design import Design
+
+
+#: what ``ClosedLoop.run`` may stop on besides its end time
+STOP_ON = ("detection", "isolation")
+
+
+def _one_line(value) -> str:
+    r = " ".join(repr(value).split())
+    return r if len(r) <= 60 else r[:57] + "..."
+
+
+def _initial_state(x0, n: int) -> np.ndarray:
+    """``x0`` as a float array of 2n finite reals; a ScenarioError naming x0 otherwise."""
+    refuse_complex("ClosedLoop", "x0", x0)
+    if isinstance(x0, np.ndarray) and x0.ndim != 1:
+        raise ScenarioError(
+            f"ClosedLoop: x0: expected {2 * n} numbers [q, q̇], got an array of shape {x0.shape}"
+        )
+    v = argument("ClosedLoop", "x0", x0, "numbers", ScenarioError, length=2 * n)
+    return np.array(v, dtype=float)
+
+
+@contextmanager
+def _core_refusals():
+    """The core's refusals of a configuration (a plain ValueError naming the entry, such as
+    ``residuals.bank: ω_s × dt = ... exceeds ...``) as the library's ScenarioError; its own
+    errors (SimulationError, RobotFileError) pass unchanged."""
+    try:
+        yield
+    except ValueError as e:
+        if type(e) is not ValueError:
+            raise
+        raise ScenarioError(" ".join(str(e).split())) from None
 
 
 class ClosedLoop:
@@ -73,10 +110,20 @@ class ClosedLoop:
         max_steps: int = MAX_STEPS,
         max_record_bytes: int = MAX_RECORD_BYTES,
     ):
+        if not isinstance(robot, Robot):
+            raise ScenarioError(f"ClosedLoop: robot: expected a Robot, got {type(robot).__name__}")
         n = robot.n
-        x0 = as_real(x0, "x0")
-        if x0.shape != (2 * n,):
-            raise ValueError(f"x0: expected shape ({2 * n},), got {x0.shape}")
+        x0 = _initial_state(x0, n)
+        for name, value, cls in (
+            ("sensors", sensors, Sensors),
+            ("residuals", residuals, Residuals),
+            ("decision", decision, Decision),
+        ):
+            if value is not None and not isinstance(value, cls):
+                raise ScenarioError(
+                    f"ClosedLoop: {name}: expected a {cls.__name__} or None, "
+                    f"got {type(value).__name__}"
+                )
         self.robot = robot
         self.design = design
         self.faults = list(faults)
@@ -100,7 +147,8 @@ class ClosedLoop:
         )
         z0 = design.observer_state(x0[:n], x0[n:])
         res_robot = self.residuals.model._core if self.residuals.model is not None else None
-        self._sim = _core.Simulation(robot._core, config, x0, z0, res_robot)
+        with _core_refusals():
+            self._sim = _core.Simulation(robot._core, config, x0, z0, res_robot)
         self.segments: list[SimulationResult] = []
         self._limits_seen = 0
 
@@ -135,12 +183,15 @@ class ClosedLoop:
         interrupted segment's record is dropped (``result()`` holds the segments run to their
         end; ``run`` again continues from ``t``).
         """
-        if stop_on not in (None, "detection", "isolation"):
-            raise ValueError(f"stop_on: {stop_on!r} is not one of None, 'detection', 'isolation'")
-        if isinstance(t_end, (bool, np.bool_)) or not isinstance(t_end, numbers.Real):
-            raise ValueError(f"t_end: expected a time (s), got {t_end!r}")
+        if not (stop_on is None or (isinstance(stop_on, str) and stop_on in STOP_ON)):
+            raise ScenarioError(
+                f"ClosedLoop.run: stop_on: expected None, 'detection' or 'isolation', "
+                f"got {_one_line(stop_on)}"
+            )
+        t_end = argument("ClosedLoop.run", "t_end", t_end, "number", ScenarioError, unit="s")
         t0 = self._sim.t
-        rec, reason = self._sim.run(float(t_end), stop_on == "detection", stop_on == "isolation")
+        with _core_refusals():
+            rec, reason = self._sim.run(t_end, stop_on == "detection", stop_on == "isolation")
         res = _result_from(rec, self._sim.events(), reason)
         # the core keeps every crossing since the decision was (re)armed: keep this segment's
         res.crossings = [c for c in res.crossings if c[0] >= t0]
@@ -150,10 +201,18 @@ class ClosedLoop:
         self.segments.append(res)
         return res
 
+    def _joint(self, what: str, joint) -> int:
+        n = self.robot.n
+        if isinstance(joint, numbers.Integral) and not isinstance(joint, bool):
+            if not 1 <= joint <= n:
+                raise ScenarioError(f"{what}: joint {joint} does not exist (1..{n})")
+        return argument(
+            f"ClosedLoop.{what}", "joint", joint, "integer", ScenarioError, min=1, max=n
+        )
+
     def brake(self, joint: int) -> None:
         """Apply the brake of ``joint`` (1-based) now; the joint stops by a plastic impulse."""
-        if not 1 <= joint <= self.robot.n:
-            raise ValueError(f"brake: joint {joint} does not exist (1..{self.robot.n})")
+        joint = self._joint("brake", joint)
         self._sim.brake(joint - 1)
         self.enabled[joint - 1] = False
 
@@ -162,8 +221,7 @@ class ClosedLoop:
         nonlinear observer, the bank and the momentum residual take the paper's observer's
         estimate of that joint in place of the measurement (re-design that observer without
         the sensor first; for the control law, see ``reconfigure(position_from_estimate=...)``)."""
-        if not 1 <= joint <= self.robot.n:
-            raise ValueError(f"exclude_sensor: joint {joint} does not exist (1..{self.robot.n})")
+        joint = self._joint("exclude_sensor", joint)
         self._sim.exclude_sensor(joint - 1)
 
     def reconfigure(
@@ -176,13 +234,19 @@ class ClosedLoop:
         """
         q_hat, qd_hat = self.estimate()
         new_decision = decision if decision is not None else self.decision
+        if not isinstance(new_decision, Decision):
+            raise ScenarioError(
+                f"ClosedLoop.reconfigure: decision: expected a Decision or None, "
+                f"got {type(new_decision).__name__}"
+            )
         z = design.observer_state(q_hat, qd_hat)
-        self._sim.reconfigure(
-            design.controller_dict(position_from_estimate),
-            design.observer_dict(),
-            z,
-            new_decision.to_core(self.robot.n, self.enabled),
-        )
+        with _core_refusals():
+            self._sim.reconfigure(
+                design.controller_dict(position_from_estimate),
+                design.observer_dict(),
+                z,
+                new_decision.to_core(self.robot.n, self.enabled),
+            )
         # only once the core has accepted the new configuration
         self.design = design
         self.decision = new_decision

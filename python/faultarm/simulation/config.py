@@ -19,15 +19,21 @@ reduce it):
 
 from __future__ import annotations
 
+import math
 import numbers
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from faultarm.errors import ScenarioError
 from faultarm.faults import Fault
 from faultarm.robot import Robot, as_real
+from faultarm.tomlfile import argument, is_real
+
+#: Largest noise seed the core takes (an unsigned 64-bit integer).
+MAX_SEED = 2**64 - 1
 
 #: Default ceiling of the steps of one run (``max_steps``).
 MAX_STEPS = 10**10
@@ -37,13 +43,51 @@ MAX_RECORD_BYTES = 4 << 30
 
 def whole_number(value, name: str, minimum: int, maximum: int = 2**64 - 1) -> int:
     """``value`` as an int in [minimum, maximum] (a Python or numpy integer, not a bool or a
-    float), else a ValueError naming ``name``."""
+    float), else a ScenarioError naming ``name``."""
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise ValueError(f"{name}: expected a whole number, got {value!r}")
+        raise ScenarioError(f"{name}: expected a whole number, got {_one_line(value)}")
     if not minimum <= int(value) <= maximum:
         top = "2**64 - 1" if maximum == 2**64 - 1 else str(maximum)
-        raise ValueError(f"{name}: must be from {minimum} to {top}, got {value}")
+        raise ScenarioError(f"{name}: must be from {minimum} to {top}, got {value}")
     return int(value)
+
+
+def _one_line(value: Any) -> str:
+    r = " ".join(repr(value).split())
+    return r if len(r) <= 60 else r[:57] + "..."
+
+
+def refuse_complex(owner: str, name: str, value: Any) -> None:
+    """A ScenarioError naming the argument when ``value`` holds a complex number (its
+    imaginary part would be dropped by a conversion)."""
+    try:
+        complex_ = isinstance(value, complex) or np.iscomplexobj(value)
+    except (TypeError, ValueError, RecursionError):  # ragged or self-referencing: checked later
+        complex_ = False
+    if complex_:
+        raise ScenarioError(
+            f"{owner}: {name}: expected real numbers, got a complex value {_one_line(value)}"
+        )
+
+
+def _number(owner: str, name: str, value: Any, **kw: Any) -> float:
+    """A finite real argument in the range of ``kw`` (see :func:`faultarm.tomlfile.argument`),
+    as a float; a ScenarioError naming ``owner`` and ``name`` otherwise."""
+    refuse_complex(owner, name, value)
+    return argument(owner, name, value, "number", ScenarioError, **kw)
+
+
+def _numbers(owner: str, name: str, value: Any, **kw: Any) -> np.ndarray:
+    """A list (or 1-D array) of finite reals in the range of ``kw``, as a float array; a
+    ScenarioError naming ``owner`` and ``name`` otherwise (a scalar, a matrix, NaN, a complex
+    number, a string)."""
+    refuse_complex(owner, name, value)
+    if isinstance(value, np.ndarray) and value.ndim != 1:
+        raise ScenarioError(
+            f"{owner}: {name}: expected a list of numbers (one per joint), got an array of "
+            f"shape {value.shape}"
+        )
+    return np.array(argument(owner, name, value, "numbers", ScenarioError, **kw), dtype=float)
 
 
 @dataclass(frozen=True)
@@ -52,17 +96,39 @@ class Sensors:
 
     The default is an incremental encoder of ``counts_per_rev`` counts per revolution on each
     motor shaft, so Δ = 2π / (counts · N) on the joint, plus Gaussian noise of half a count.
+
+    ``resolution`` and ``noise_std`` are one finite non-negative number per joint (rad), the
+    seed an integer in [0, 2**64 - 1]; they are checked when the object is made (ScenarioError
+    naming the argument; the joint count when the loop is made).
     """
 
     resolution: np.ndarray
     noise_std: np.ndarray
     seed: int = 0
 
+    def __post_init__(self):
+        # one value per joint (the core checks the joint count), each finite and >= 0
+        for name in ("resolution", "noise_std"):
+            v = _numbers("Sensors", name, getattr(self, name), min=0, unit="rad")
+            object.__setattr__(self, name, v)
+        object.__setattr__(self, "seed", whole_number(self.seed, "sensors.seed", 0, MAX_SEED))
+
     @classmethod
     def encoders(
         cls, robot: Robot, counts_per_rev: float = 4000.0, noise_counts: float = 0.5, seed: int = 0
     ) -> Sensors:
-        res = 2 * np.pi / (counts_per_rev * robot.motors.gear_ratio)
+        owner = "Sensors.encoders"
+        counts_per_rev = _number(owner, "counts_per_rev", counts_per_rev, min=0, min_open=True)
+        noise_counts = _number(owner, "noise_counts", noise_counts, min=0)
+        seed = whole_number(seed, "sensors.seed", 0, MAX_SEED)
+        with np.errstate(over="ignore", under="ignore"):
+            res = 2 * np.pi / (counts_per_rev * robot.motors.gear_ratio)
+        if not np.all(np.isfinite(res) & (res > 0)):
+            # counts_per_rev = 1e-320: the resolution overflows; 1e308: it underflows to 0
+            raise ScenarioError(
+                f"{owner}: counts_per_rev: {counts_per_rev:g} gives a resolution of "
+                f"{_one_line(res.tolist())} rad (not a finite positive number)"
+            )
         return cls(resolution=res, noise_std=noise_counts * res, seed=seed)
 
     @classmethod
@@ -76,6 +142,10 @@ class Sensors:
             "noise_std": as_real(self.noise_std, "sensors.noise_std"),
             "seed": whole_number(self.seed, "sensors.seed", 0),
         }
+
+
+#: where the momentum residual takes its velocity from
+VELOCITY_SOURCES = ("nonlinear_observer", "linear_observer")
 
 
 @dataclass(frozen=True)
@@ -92,8 +162,10 @@ class Residuals:
     model : the robot the generators use (default: the plant's); give a perturbed one to
         study parameter errors.
 
-    Each gain is integrated at the step size, so the core refuses (ValueError) one beyond the
-    stability bound of its update, as ``design`` refuses poles beyond the RK4 bound:
+    Each value is checked when the object is made (ScenarioError naming it): gains positive
+    and finite, ``bank`` three elements (ω > 0, ω_s > 0, an integer period >= 1). Each gain is
+    integrated at the step size, so the core refuses one beyond the stability bound of its
+    update (a ScenarioError from ``ClosedLoop``, naming the entry), as ``design`` refuses poles beyond the RK4 bound:
     ``nonlinear_observer`` · dt < 2 (√2 − 1) ≈ 0.828 (semi-implicit Euler with the double
     pole at −ω); ``momentum_gain`` · dt < 2 (forward Euler of ṙ = K_O (τ_f − r)); each bank
     bandwidth · dt · period < 0.828 (the bank is updated every ``period`` steps). At 0.1 ms:
@@ -105,6 +177,43 @@ class Residuals:
     velocity_source: str = "nonlinear_observer"
     bank: tuple[float, float, int] | None = None
     model: Robot | None = None
+
+    def __post_init__(self):
+        owner = "Residuals"
+        for name in ("nonlinear_observer", "momentum_gain"):
+            if getattr(self, name) is not None:
+                v = _number(owner, name, getattr(self, name), min=0, min_open=True)
+                object.__setattr__(self, name, v)
+        vs = self.velocity_source
+        if not isinstance(vs, str) or vs not in VELOCITY_SOURCES:
+            raise ScenarioError(
+                f"{owner}: velocity_source: expected one of "
+                f"{', '.join(repr(v) for v in VELOCITY_SOURCES)}, got {_one_line(vs)}"
+            )
+        if self.bank is not None:
+            b = self.bank
+            if isinstance(b, (str, bytes, Mapping)) or not isinstance(b, Sequence | np.ndarray):
+                raise ScenarioError(
+                    f"{owner}: bank: expected (bandwidth, slow bandwidth, period), "
+                    f"got {_one_line(b)}"
+                )
+            if len(b) != 3:
+                raise ScenarioError(
+                    f"{owner}: bank: expected (bandwidth, slow bandwidth, period), 3 elements, "
+                    f"got {len(b)}: {_one_line(b)}"
+                )
+            bank = (
+                _number(owner, "bank[0] (bandwidth)", b[0], min=0, min_open=True, unit="rad/s"),
+                _number(owner, "bank[1] (slow bandwidth)", b[1], min=0, min_open=True),
+                argument(
+                    owner, "bank[2] (period)", b[2], "integer", ScenarioError, min=1, max=2**32
+                ),
+            )
+            object.__setattr__(self, "bank", bank)
+        if self.model is not None and not isinstance(self.model, Robot):
+            raise ScenarioError(
+                f"{owner}: model: expected a Robot or None, got {type(self.model).__name__}"
+            )
 
     @classmethod
     def fdi(cls) -> Residuals:
@@ -136,14 +245,18 @@ FAMILIES = ("luenberger", "momentum", "innovation", "observer_bank")
 class Decision:
     """Thresholds (per joint, per residual family), hold time and arming of the decision.
 
-    thresholds : family -> threshold (scalar or (n,)); luenberger, innovation and
-        observer_bank in rad, momentum in N m. A family left out takes no part.
-    hold : the residual must stay above its threshold this long (s).
+    thresholds : family -> threshold (a positive finite scalar or (n,) of them); luenberger,
+        innovation and observer_bank in rad, momentum in N m. A family left out takes no part.
+    hold : the residual must stay above its threshold this long (s, finite, >= 0).
     arm_time : the decision is armed from this time on (s); 0 watches the whole run,
-        motion transient included. A later arm time is the paper's mode (decide after the motion).
-    isolation_window : time after detection to collect the residual pattern (s).
-    persistence : time after detection of the test that confirms a provisional isolation (s).
-    jump_ratio : innovation ratio (|r| / threshold) of a measurement jump.
+        motion transient included. A later arm time is the paper's mode (decide after the motion);
+        ``math.inf`` never arms it.
+    isolation_window : time after detection to collect the residual pattern (s, finite, >= 0).
+    persistence : time after detection of the test that confirms a provisional isolation (s,
+        finite, > 0).
+    jump_ratio : innovation ratio (|r| / threshold) of a measurement jump (finite, > 1).
+
+    Each value is checked when the decision is made (ScenarioError naming it).
 
     The isolation rules are in the module doc of ``rust/decision/``: ``isolation`` is the
     first answer, ``confirmed`` the final one.
@@ -156,6 +269,39 @@ class Decision:
     persistence: float = 15e-3
     jump_ratio: float = 4.0
 
+    def __post_init__(self):
+        owner = "Decision"
+        thr = self.thresholds
+        if not isinstance(thr, Mapping):
+            raise ScenarioError(
+                f"{owner}: thresholds: expected a mapping residual family -> threshold "
+                f"(families: {', '.join(FAMILIES)}), got {_one_line(thr)}"
+            )
+        for k, v in thr.items():
+            if k not in FAMILIES:
+                raise ScenarioError(
+                    f"{owner}: thresholds: unknown residual {_one_line(k)}; "
+                    f"known: {', '.join(FAMILIES)}"
+                )
+            name = f"thresholds[{k!r}]"
+            if isinstance(v, np.ndarray) and v.ndim == 0:
+                v = v[()]
+            if isinstance(v, (Sequence, np.ndarray)) and not isinstance(v, (str, bytes)):
+                _numbers(owner, name, v, min=0, min_open=True, nonempty=True)
+            else:
+                _number(owner, name, v, min=0, min_open=True)
+        for name in ("hold", "isolation_window"):
+            object.__setattr__(self, name, _number(owner, name, getattr(self, name), min=0))
+        arm = self.arm_time
+        # +inf: never armed (the supervisor's decision while it replans)
+        if not (is_real(arm) and arm == math.inf):
+            arm = _number(owner, "arm_time", arm, min=0)
+        object.__setattr__(self, "arm_time", float(arm))
+        p = _number(owner, "persistence", self.persistence, min=0, min_open=True)
+        object.__setattr__(self, "persistence", p)
+        jr = _number(owner, "jump_ratio", self.jump_ratio, min=1, min_open=True)
+        object.__setattr__(self, "jump_ratio", jr)
+
     def to_core(self, n: int, enabled: Sequence[bool]) -> dict:
         """The decision as the core takes it; ``enabled`` flags the joints that take part."""
         thr = {}
@@ -164,8 +310,13 @@ class Decision:
                 raise ScenarioError(
                     f"decision.thresholds: unknown residual {k!r}; known: {', '.join(FAMILIES)}"
                 )
-            arr = np.broadcast_to(as_real(v, f"decision.thresholds.{k}"), (n,)).copy()
-            thr[k] = arr
+            a = as_real(v, f"decision.thresholds.{k}")
+            if a.shape not in ((), (1,), (n,)):
+                raise ScenarioError(
+                    f"decision.thresholds.{k}: expected one threshold or {n} (one per joint), "
+                    f"got {a.size}"
+                )
+            thr[k] = np.broadcast_to(a, (n,)).copy()
         return {
             "thresholds": thr,
             "hold": float(self.hold),
@@ -200,13 +351,13 @@ def core_config(
         f.check(n)
     if isinstance(record_every, numbers.Integral) and not isinstance(record_every, bool):
         if record_every < 1:
-            raise ValueError(
+            raise ScenarioError(
                 f"record_every: must be a whole number of steps from 1 (record=False runs "
                 f"without a record), got {record_every}"
             )
     record_every = whole_number(record_every, "record_every", 1)
     if not isinstance(record, (bool, np.bool_)):
-        raise ValueError(f"record: expected True or False, got {record!r}")
+        raise ScenarioError(f"record: expected True or False, got {_one_line(record)}")
     return {
         "record": bool(record),
         "max_steps": whole_number(max_steps, "max_steps", 1),
