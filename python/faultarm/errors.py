@@ -7,6 +7,12 @@ itself. This module imports nothing of faultarm (the core imports it when it loa
 """
 
 
+class ArgumentError(ValueError):
+    """An argument of a library call is invalid (its type, shape, range, or a result it makes
+    non-finite); the message names the argument. The core's argument and configuration checks
+    raise it too."""
+
+
 class RobotFileError(ValueError):
     """A robot description is invalid; the message names the source, line, joint and field."""
 
@@ -38,6 +44,7 @@ class FMECAError(ValueError):
 
 
 __all__ = [
+    "ArgumentError",
     "RobotFileError",
     "SimulationError",
     "IKError",

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from faultarm import _core
-from faultarm.errors import RobotFileError
+from faultarm.errors import ArgumentError, RobotFileError
 
 EMBEDDED = ("paper5",)
 
@@ -40,16 +40,16 @@ def as_real(x: Any, name: str) -> np.ndarray:
     try:
         a = np.asarray(x)
     except (TypeError, ValueError):
-        raise ValueError(f"{name}: expected real numbers, got {x!r}") from None
+        raise ArgumentError(f"{name}: expected real numbers, got {x!r}") from None
     if a.dtype.kind == "c":
-        raise ValueError(f"{name}: expected real numbers, got complex values ({a.dtype})")
+        raise ArgumentError(f"{name}: expected real numbers, got complex values ({a.dtype})")
     if a.dtype.kind not in "biufO":
-        raise ValueError(f"{name}: expected real numbers, got {x!r}")
+        raise ArgumentError(f"{name}: expected real numbers, got {x!r}")
     try:
         # objects (Fractions, Decimals) convert one by one; a complex one is refused here
         return a.astype(np.float64, copy=False)
     except (TypeError, ValueError):
-        raise ValueError(f"{name}: expected real numbers, got {x!r}") from None
+        raise ArgumentError(f"{name}: expected real numbers, got {x!r}") from None
 
 
 def _vec(x: Any, name: str, n: int, check_finite: bool = False) -> np.ndarray:
@@ -63,12 +63,12 @@ def _vec(x: Any, name: str, n: int, check_finite: bool = False) -> np.ndarray:
             try:
                 x = as_real(x, name)
             except ValueError:
-                raise ValueError(f"{name}: expected {n} numbers, got {x!r}") from None
+                raise ArgumentError(f"{name}: expected {n} numbers, got {x!r}") from None
         if x.shape != (n,):
-            raise ValueError(f"{name}: expected shape ({n},), got {x.shape}")
+            raise ArgumentError(f"{name}: expected shape ({n},), got {x.shape}")
     if check_finite and not np.isfinite(x).all():
         k = int(np.flatnonzero(~np.isfinite(x))[0])
-        raise ValueError(f"{name}: element {k} is not finite ({x[k]})")
+        raise ArgumentError(f"{name}: element {k} is not finite ({x[k]})")
     return x
 
 
@@ -288,7 +288,7 @@ class Robot:
         """
         v = np.ascontiguousarray(as_real(voltages, "voltages"))
         if v.ndim != 2:
-            raise ValueError(f"voltages: expected shape (steps, {self.n}), got {v.shape}")
+            raise ArgumentError(f"voltages: expected shape (steps, {self.n}), got {v.shape}")
         x = self._core.simulate_open_loop(_vec(x0, "x0", 2 * self.n), v, float(dt))
         return np.arange(x.shape[0]) * dt, x
 

@@ -2,9 +2,9 @@
 
 use super::config::*;
 use super::convert::*;
+use super::errors::ArgumentError;
 use crate::decision::Family;
 use numpy::{IntoPyArray, PyReadonlyArray1};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyAny, PyDict, PyDictMethods, PyList};
 
@@ -43,10 +43,10 @@ pub(super) fn run_batch<'py>(
     let threads: usize = threads
         .map_or(Ok(0), |t| whole(&t, "threads", 0))?
         .try_into()
-        .map_err(|_| PyValueError::new_err("threads: too many"))?;
+        .map_err(|_| ArgumentError::new_err("threads: too many"))?;
     let m = configs.len();
     if x0s.len() != m || z0s.len() != m || splits.len() != m {
-        return Err(PyValueError::new_err(
+        return Err(ArgumentError::new_err(
             "run_batch: configs, x0s, z0s and splits must have the same length",
         ));
     }

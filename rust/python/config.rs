@@ -2,6 +2,7 @@
 //! core's `SimConfig`, and a run's `Record` to a dict of arrays.
 
 use super::convert::*;
+use super::errors::ArgumentError;
 use crate::decision::{DecisionConfig, Family};
 use crate::faults::{Fault, FaultKind};
 use crate::model::Model;
@@ -11,7 +12,6 @@ use crate::sim::{
 };
 use nalgebra::DVector;
 use numpy::{IntoPyArray, PyReadonlyArray1};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyAnyMethods, PyBool, PyBoolMethods, PyDict, PyDictMethods, PyInt, PyList};
 
@@ -37,7 +37,7 @@ pub(super) fn observer_from(d: &Bound<'_, PyDict>, n: usize) -> PyResult<LinearO
         q_e: DVector::from_vec(get_vec(d, "q_e", ctx, n)?),
         v_e: DVector::from_vec(get_vec(d, "v_e", ctx, n)?),
     };
-    obs.check(n).map_err(PyValueError::new_err)?;
+    obs.check(n).map_err(ArgumentError::new_err)?;
     Ok(obs)
 }
 
@@ -45,13 +45,13 @@ pub(super) fn decision_from(d: &Bound<'_, PyDict>, n: usize) -> PyResult<Decisio
     let ctx = "decision";
     let thr: Bound<'_, PyDict> = req(d, "thresholds", ctx)?
         .cast_into()
-        .map_err(|_| PyValueError::new_err("decision.thresholds: expected a dict"))?;
+        .map_err(|_| ArgumentError::new_err("decision.thresholds: expected a dict"))?;
     let mut thresholds: [Option<Vec<f64>>; 4] = [None, None, None, None];
     for (k, fam) in Family::ALL.iter().enumerate() {
         if let Some(v) = thr.get_item(fam.name())? {
             if !v.is_none() {
                 let a: PyReadonlyArray1<f64> = v.extract().map_err(|_| {
-                    PyValueError::new_err(format!(
+                    ArgumentError::new_err(format!(
                         "decision.thresholds.{}: expected a float array",
                         fam.name()
                     ))
@@ -67,7 +67,7 @@ pub(super) fn decision_from(d: &Bound<'_, PyDict>, n: usize) -> PyResult<Decisio
     let f = |key: &str| -> PyResult<f64> {
         req(d, key, ctx)?
             .extract::<f64>()
-            .map_err(|_| PyValueError::new_err(format!("decision.{key}: expected a number")))
+            .map_err(|_| ArgumentError::new_err(format!("decision.{key}: expected a number")))
     };
     Ok(DecisionConfig {
         thresholds,
@@ -83,15 +83,15 @@ pub(super) fn decision_from(d: &Bound<'_, PyDict>, n: usize) -> PyResult<Decisio
 pub(super) fn fault_from(item: &Bound<'_, PyAny>, k: usize) -> PyResult<Fault> {
     let (kind, joint, onset, end, value): (String, usize, f64, f64, f64) =
         item.extract().map_err(|_| {
-            PyValueError::new_err(format!(
+            ArgumentError::new_err(format!(
                 "faults[{k}]: expected (kind, joint0, onset, end, value)"
             ))
         })?;
     let kind = FaultKind::from_name(&kind, value).ok_or_else(|| {
-        PyValueError::new_err(format!("faults[{k}]: unknown fault kind `{kind}`"))
+        ArgumentError::new_err(format!("faults[{k}]: unknown fault kind `{kind}`"))
     })?;
     if !value.is_finite() {
-        return Err(PyValueError::new_err(format!(
+        return Err(ArgumentError::new_err(format!(
             "faults[{k}]: value is not finite"
         )));
     }
@@ -112,15 +112,15 @@ pub(super) fn config_from(
     let ctx = "config";
     let sensors: Bound<'_, PyDict> = req(d, "sensors", ctx)?
         .cast_into()
-        .map_err(|_| PyValueError::new_err("sensors: expected a dict"))?;
+        .map_err(|_| ArgumentError::new_err("sensors: expected a dict"))?;
     let residuals: Bound<'_, PyDict> = req(d, "residuals", ctx)?
         .cast_into()
-        .map_err(|_| PyValueError::new_err("residuals: expected a dict"))?;
+        .map_err(|_| ArgumentError::new_err("residuals: expected a dict"))?;
     let opt_vec = |key: &str| -> PyResult<Option<Vec<f64>>> {
         match residuals.get_item(key)? {
             Some(v) if !v.is_none() => {
                 let a: PyReadonlyArray1<f64> = v.extract().map_err(|_| {
-                    PyValueError::new_err(format!("residuals.{key}: expected a float array"))
+                    ArgumentError::new_err(format!("residuals.{key}: expected a float array"))
                 })?;
                 Ok(Some(vec_arg(&a, &format!("residuals.{key}"), n)?))
             }
@@ -130,11 +130,11 @@ pub(super) fn config_from(
     let velocity_source = match residuals.get_item("velocity_source")?.map(|v| v.extract::<String>()).transpose()?.as_deref() {
         None | Some("nonlinear_observer") => VelocitySource::NonlinearObserver,
         Some("linear_observer") => VelocitySource::LinearObserver,
-        Some(other) => return Err(PyValueError::new_err(format!("residuals.velocity_source: `{other}` is not one of nonlinear_observer, linear_observer"))),
+        Some(other) => return Err(ArgumentError::new_err(format!("residuals.velocity_source: `{other}` is not one of nonlinear_observer, linear_observer"))),
     };
     let bank = match residuals.get_item("bank")? {
         Some(v) if !v.is_none() => Some(v.extract::<(f64, f64, usize)>().map_err(|_| {
-            PyValueError::new_err(
+            ArgumentError::new_err(
                 "residuals.bank: expected (bandwidth, slow_bandwidth, period_steps)",
             )
         })?),
@@ -142,7 +142,7 @@ pub(super) fn config_from(
     };
     let faults_list: Bound<'_, PyList> = req(d, "faults", ctx)?
         .cast_into()
-        .map_err(|_| PyValueError::new_err("faults: expected a list"))?;
+        .map_err(|_| ArgumentError::new_err("faults: expected a list"))?;
     let faults = faults_list
         .iter()
         .enumerate()
@@ -150,17 +150,17 @@ pub(super) fn config_from(
         .collect::<PyResult<Vec<_>>>()?;
     let ctrl: Bound<'_, PyDict> = req(d, "controller", ctx)?
         .cast_into()
-        .map_err(|_| PyValueError::new_err("controller: expected a dict"))?;
+        .map_err(|_| ArgumentError::new_err("controller: expected a dict"))?;
     let obs: Bound<'_, PyDict> = req(d, "observer", ctx)?
         .cast_into()
-        .map_err(|_| PyValueError::new_err("observer: expected a dict"))?;
+        .map_err(|_| ArgumentError::new_err("observer: expected a dict"))?;
     let dec: Bound<'_, PyDict> = req(d, "decision", ctx)?
         .cast_into()
-        .map_err(|_| PyValueError::new_err("decision: expected a dict"))?;
+        .map_err(|_| ArgumentError::new_err("decision: expected a dict"))?;
     Ok(SimConfig {
         dt: req(d, "dt", ctx)?
             .extract()
-            .map_err(|_| PyValueError::new_err("dt: expected a number (s)"))?,
+            .map_err(|_| ArgumentError::new_err("dt: expected a number (s)"))?,
         controller: controller_from(&ctrl, n)?,
         observer: observer_from(&obs, n)?,
         sensors: Sensors {
@@ -179,7 +179,7 @@ pub(super) fn config_from(
         decision: decision_from(&dec, n)?,
         record_every: whole(&req(d, "record_every", ctx)?, "record_every", 1)?
             .try_into()
-            .map_err(|_| PyValueError::new_err("record_every: too large for this platform"))?,
+            .map_err(|_| ArgumentError::new_err("record_every: too large for this platform"))?,
     })
 }
 
@@ -187,7 +187,7 @@ pub(super) fn config_from(
 /// `name` (instead of an OverflowError or TypeError).
 pub(super) fn whole(v: &Bound<'_, PyAny>, name: &str, min: u64) -> PyResult<u64> {
     let bad = || {
-        PyValueError::new_err(format!(
+        ArgumentError::new_err(format!(
             "{name}: must be a whole number from {min} to 2**64 - 1, got {}",
             v.repr().map_or_else(|_| "?".into(), |r| r.to_string())
         ))
@@ -221,7 +221,7 @@ pub(super) fn record_from(d: &Bound<'_, PyDict>) -> PyResult<bool> {
         Some(v) => v
             .cast::<PyBool>()
             .map(|b| b.is_true())
-            .map_err(|_| PyValueError::new_err("record: expected True or False")),
+            .map_err(|_| ArgumentError::new_err("record: expected True or False")),
     }
 }
 

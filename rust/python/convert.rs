@@ -1,10 +1,10 @@
 //! Arguments in and results out: arrays checked for shape and finiteness (errors name the
 //! argument), dict entries, and nalgebra matrices and row-major buffers to numpy.
 
+use super::errors::ArgumentError;
 use nalgebra::DMatrix;
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyAnyMethods, PyDict, PyDictMethods};
 
@@ -12,13 +12,13 @@ use pyo3::types::{PyAnyMethods, PyDict, PyDictMethods};
 pub(crate) fn vec_arg(a: &PyReadonlyArray1<'_, f64>, name: &str, n: usize) -> PyResult<Vec<f64>> {
     let v: Vec<f64> = a.as_array().iter().copied().collect();
     if v.len() != n {
-        return Err(PyValueError::new_err(format!(
+        return Err(ArgumentError::new_err(format!(
             "{name}: expected shape ({n},), got ({},)",
             v.len()
         )));
     }
     if let Some(k) = v.iter().position(|x| !x.is_finite()) {
-        return Err(PyValueError::new_err(format!(
+        return Err(ArgumentError::new_err(format!(
             "{name}: element {k} is not finite ({})",
             v[k]
         )));
@@ -37,13 +37,13 @@ pub(crate) fn mat_arg(
     let (r, c) = arr.dim();
     if c != cols || rows.is_some_and(|rr| rr != r) {
         let want = rows.map_or("steps".to_string(), |rr| rr.to_string());
-        return Err(PyValueError::new_err(format!(
+        return Err(ArgumentError::new_err(format!(
             "{name}: expected shape ({want}, {cols}), got ({r}, {c})"
         )));
     }
     let v: Vec<f64> = arr.iter().copied().collect();
     if let Some(k) = v.iter().position(|x| !x.is_finite()) {
-        return Err(PyValueError::new_err(format!(
+        return Err(ArgumentError::new_err(format!(
             "{name}: element ({}, {}) is not finite ({})",
             k / cols,
             k % cols,
@@ -68,7 +68,7 @@ pub(crate) fn finite_result(what: &str, out: &[f64], args: &[(&str, &[f64])]) ->
             }
         }
     }
-    Err(PyValueError::new_err(format!(
+    Err(ArgumentError::new_err(format!(
         "{what}: the result is not finite: {}[{}] = {} is too large for the dynamics (their \
          products overflow)",
         worst.0,
@@ -98,12 +98,12 @@ pub(super) fn req<'py>(
     ctx: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
     d.get_item(key)?
-        .ok_or_else(|| PyValueError::new_err(format!("{ctx}: missing key `{key}`")))
+        .ok_or_else(|| ArgumentError::new_err(format!("{ctx}: missing key `{key}`")))
 }
 
 pub(super) fn get_vec(d: &Bound<'_, PyDict>, key: &str, ctx: &str, n: usize) -> PyResult<Vec<f64>> {
     let a: PyReadonlyArray1<f64> = req(d, key, ctx)?.extract().map_err(|_| {
-        PyValueError::new_err(format!(
+        ArgumentError::new_err(format!(
             "{ctx}.{key}: expected a float array of shape ({n},)"
         ))
     })?;
@@ -119,7 +119,7 @@ pub(super) fn get_mat(
 ) -> PyResult<DMatrix<f64>> {
     let a: PyReadonlyArray2<f64> = req(d, key, ctx)?
         .extract()
-        .map_err(|_| PyValueError::new_err(format!("{ctx}.{key}: expected a 2-D float array")))?;
+        .map_err(|_| ArgumentError::new_err(format!("{ctx}.{key}: expected a 2-D float array")))?;
     let (_, v) = mat_arg(&a, &format!("{ctx}.{key}"), Some(rows), cols)?;
     Ok(DMatrix::from_row_slice(rows, cols, &v))
 }
@@ -127,7 +127,7 @@ pub(super) fn get_mat(
 pub(super) fn get_mat_any(d: &Bound<'_, PyDict>, key: &str, ctx: &str) -> PyResult<DMatrix<f64>> {
     let a: PyReadonlyArray2<f64> = req(d, key, ctx)?
         .extract()
-        .map_err(|_| PyValueError::new_err(format!("{ctx}.{key}: expected a 2-D float array")))?;
+        .map_err(|_| ArgumentError::new_err(format!("{ctx}.{key}: expected a 2-D float array")))?;
     let (r, c) = a.as_array().dim();
     let (_, v) = mat_arg(&a, &format!("{ctx}.{key}"), Some(r), c)?;
     Ok(DMatrix::from_row_slice(r, c, &v))
@@ -141,9 +141,9 @@ pub(super) fn get_flags(
 ) -> PyResult<Vec<bool>> {
     let v: Vec<bool> = req(d, key, ctx)?
         .extract()
-        .map_err(|_| PyValueError::new_err(format!("{ctx}.{key}: expected {n} booleans")))?;
+        .map_err(|_| ArgumentError::new_err(format!("{ctx}.{key}: expected {n} booleans")))?;
     if v.len() != n {
-        return Err(PyValueError::new_err(format!(
+        return Err(ArgumentError::new_err(format!(
             "{ctx}.{key}: expected {n} booleans, got {}",
             v.len()
         )));

@@ -1,6 +1,7 @@
 //! `Robot`: the compiled robot model with the dynamics algorithms.
 
 use super::convert::*;
+use super::errors::ArgumentError;
 use super::errors::*;
 use crate::dynamics::{self, Data};
 use crate::kinematics;
@@ -8,7 +9,6 @@ use crate::model::{self, Model};
 use crate::plant::Plant;
 use numpy::ndarray::{Array1, Array2, Array3};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDictMethods;
 
@@ -225,7 +225,7 @@ impl PyRobot {
         let (q, qd, v) = (self.q(&q, "q")?, self.q(&qd, "qd")?, self.q(&v, "v")?);
         if let Some(l) = &locked {
             if l.len() != self.n() {
-                return Err(PyValueError::new_err(format!(
+                return Err(ArgumentError::new_err(format!(
                     "locked: expected {} flags, got {}",
                     self.n(),
                     l.len()
@@ -271,7 +271,7 @@ impl PyRobot {
         let x0 = vec_arg(&x0, "x0", 2 * n)?;
         let (steps, v) = mat_arg(&voltages, "voltages", None, n)?;
         if !(dt.is_finite() && dt > 0.0) {
-            return Err(PyValueError::new_err(format!(
+            return Err(ArgumentError::new_err(format!(
                 "dt: must be a positive finite step size (s), got {dt}"
             )));
         }

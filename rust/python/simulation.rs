@@ -2,12 +2,12 @@
 
 use super::config::*;
 use super::convert::*;
+use super::errors::ArgumentError;
 use super::errors::SimulationError;
 use super::robot::PyRobot;
 use crate::decision::Family;
 use crate::sim::{Peaks, Simulation, StopReason};
 use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyDictMethods};
 use std::sync::Mutex;
@@ -90,7 +90,7 @@ impl PySimulation {
         stop_on_isolation: bool,
     ) -> PyResult<(Bound<'py, PyDict>, &'static str)> {
         if !t_end.is_finite() {
-            return Err(PyValueError::new_err("t_end: must be finite"));
+            return Err(ArgumentError::new_err("t_end: must be finite"));
         }
         let mut sim = self
             .sim

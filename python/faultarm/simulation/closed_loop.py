@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from faultarm import _core
-from faultarm.errors import ScenarioError
+from faultarm.errors import ArgumentError, ScenarioError
 from faultarm.faults import Fault
 from faultarm.robot import Robot
 from faultarm.simulation.config import (
@@ -62,13 +62,13 @@ def _initial_state(x0, n: int) -> np.ndarray:
 
 @contextmanager
 def _core_refusals():
-    """The core's refusals of a configuration (a plain ValueError naming the entry, such as
+    """The core's refusals of a configuration (an ArgumentError naming the entry, such as
     ``residuals.bank: ω_s × dt = ... exceeds ...``) as the library's ScenarioError; its own
     errors (SimulationError, RobotFileError) pass unchanged."""
     try:
         yield
     except ValueError as e:
-        if type(e) is not ValueError:
+        if type(e) not in (ValueError, ArgumentError):
             raise
         raise ScenarioError(" ".join(str(e).split())) from None
 
