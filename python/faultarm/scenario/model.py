@@ -15,7 +15,7 @@ import numpy as np
 
 from faultarm.accommodation import Goal
 from faultarm.design import DEFAULT_CONTROLLER_POLES, DEFAULT_OBSERVER_POLES, design
-from faultarm.errors import DesignError, ScenarioError
+from faultarm.errors import DesignError, ScenarioError, SimulationError
 from faultarm.faults import Fault
 from faultarm.kinematics import solve_or_raise
 from faultarm.robot import Robot
@@ -148,8 +148,15 @@ class Scenario:
     def run(self) -> SimulationResult:
         """Simulate the scenario: each goal is reached by a point-to-point motion and held for
         its hold time (the last one until ``t_end``). With ``accommodation = true`` the
-        supervisor of :mod:`faultarm.accommodation` handles isolated faults."""
-        return run_supervised(self) if self.accommodation else run_goals(self)
+        supervisor of :mod:`faultarm.accommodation` handles isolated faults.
+
+        A run that cannot start or go on (its limits, a divergence) raises the core's
+        :class:`~faultarm.errors.SimulationError` with the scenario's file before its message.
+        """
+        try:
+            return run_supervised(self) if self.accommodation else run_goals(self)
+        except SimulationError as e:
+            raise SimulationError(f"{self.source}: {e}") from None
 
 
 def run_scenario(scenario: Scenario) -> SimulationResult:
