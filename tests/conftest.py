@@ -17,3 +17,18 @@ def paper5() -> faultarm.Robot:
 @pytest.fixture(scope="session")
 def paper5_text() -> str:
     return PAPER5_TOML.read_text()
+
+
+def pytest_terminal_summary(terminalreporter):
+    """The hostile-input suite's count of generated cases and the violations found (issue 17);
+    ``HOSTILE_REPORT=path.json`` also writes every case."""
+    import os
+    import sys
+
+    check = sys.modules.get("hostile.check")
+    if check is None:
+        return
+    for line in check.summary():
+        terminalreporter.write_line(line)
+    if os.environ.get("HOSTILE_REPORT"):
+        check.write_report(os.environ["HOSTILE_REPORT"])
