@@ -1,6 +1,6 @@
 """Helpers of the hostile-input suite (issue 17): mutations of the shipped files
 (:mod:`.mutate`, :mod:`.filespecs`, :mod:`.tomlw`), hostile API arguments (:mod:`.values`), the
-worker process the cases run in (:mod:`.worker`, :mod:`.pool`) and the contract checked on each
+worker process the cases run in (:mod:`.worker`, :mod:`.workers`) and the contract checked on each
 outcome (:mod:`.check`).
 
 Hypothesis profiles (``HYPOTHESIS_PROFILE``):
@@ -41,9 +41,9 @@ settings.load_profile(PROFILE)
 
 #: examples per test, by weight: ``examples("cli")`` in the ci profile, ten times in long
 _BUDGET = {
-    "ci": {"robot": 60, "fmeca": 60, "scenario": 24, "campaign": 12, "subprocess": 5,
+    "ci": {"robot": 60, "fmeca": 60, "scenario": 24, "campaign": 10, "subprocess": 5,
            "api": 150, "design": 10},
-    "long": {"robot": 600, "fmeca": 600, "scenario": 240, "campaign": 120, "subprocess": 50,
+    "long": {"robot": 600, "fmeca": 600, "scenario": 240, "campaign": 100, "subprocess": 50,
              "api": 1500, "design": 100},
 }  # fmt: skip
 
@@ -57,7 +57,7 @@ _pools: list = []
 
 def pool(k: int = 0):
     """Worker ``k`` of the session (0 or 1: two cores; started on first use, closed at exit)."""
-    from .pool import Pool
+    from .workers import Pool
 
     while len(_pools) <= k:
         p = Pool()

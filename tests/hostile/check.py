@@ -6,8 +6,11 @@ Each check returns violations ``(class, detail)``; a case passes with none. The 
 * ``hang``: it ran past its timeout and did not stop within a second of SIGINT;
 * ``slow``: it ran past its timeout on input that describes a short run (it stopped on SIGINT);
 * ``foreign exception``: an exception that is not one of ``faultarm.errors`` (a traceback);
+* ``plain ValueError``: a bare ``ValueError`` instead of the library's class (the message is
+  checked too);
 * ``several lines``: a library error whose message is not one line;
-* ``message misses the file`` / ``message misses the key``;
+* ``message misses the file`` / ``message misses the key`` / ``message names the wrong key``
+  (the key inside another table);
 * ``accepted``: input the formats promise to refuse ran as valid;
 * ``silent divergence``: a valid run whose states or residuals are not finite;
 * ``exit code``: the command line exited with neither 0 nor 2 (or 0 on refused input);
@@ -64,8 +67,15 @@ def _names(msg: str, names) -> bool:
     return any(re.search(rf"(?<![A-Za-z0-9]){re.escape(n)}(?![A-Za-z0-9])", msg) for n in names)
 
 
-def message_violations(msg: str, file: Path | None, names) -> list[tuple[str, str]]:
+def message_violations(msg: str, file: Path | None, names, tables=None) -> list[tuple[str, str]]:
+    """``tables``: the tables around the mutated key; a message that names the key inside
+    another table (``controller.poles`` for a pole of the observer) blames the wrong key."""
     out = []
+    if tables:
+        leaf = tables[-1]
+        quals = re.findall(rf"([A-Za-z_]+)\.{re.escape(leaf)}(?![A-Za-z0-9_])", msg)
+        if quals and not any(q in tables[:-1] for q in quals):
+            out.append(("message names the wrong key", f"{quals[0]}.{leaf}: {msg[:300]!r}"))
     if not _one_line(msg):
         out.append(("several lines", repr(msg[:300])))
     if file is not None and str(file) not in msg and file.name not in msg:
@@ -85,7 +95,9 @@ def _long_or_slow(ans: dict, long_ok: bool) -> list[tuple[str, str]]:
     return []
 
 
-def library_violations(ans: dict, *, file, names, must_refuse, long_ok) -> list[tuple[str, str]]:
+def library_violations(
+    ans: dict, *, file, names, must_refuse, long_ok, tables=None
+) -> list[tuple[str, str]]:
     """A library call: a valid result or one library error naming the file and a key."""
     s = ans["status"]
     if s == "crashed":
@@ -95,8 +107,13 @@ def library_violations(ans: dict, *, file, names, must_refuse, long_ok) -> list[
     if s == "raised":
         if not ans["library"]:
             last = ans["traceback"].strip().splitlines()[-1]
+            if ans["type"] == "ValueError" and ans["module"] == "builtins":
+                # the right built-in, but not the library's class: a class of its own, so
+                # that it is told apart from a TypeError or an OverflowError from deep inside
+                v = [("plain ValueError", f"{last[:300]}")]
+                return v + message_violations(ans["message"], file, names, tables)
             return [("foreign exception", f"{ans['module']}.{ans['type']}: {last}")]
-        return message_violations(ans["message"], file, names)
+        return message_violations(ans["message"], file, names, tables)
     if s == "ok":
         out = []
         if must_refuse:
@@ -107,7 +124,9 @@ def library_violations(ans: dict, *, file, names, must_refuse, long_ok) -> list[
     return [("unknown answer", json.dumps(ans)[:300])]
 
 
-def cli_violations(ans: dict, *, file, names, must_refuse, long_ok, out_dir: Path | None):
+def cli_violations(
+    ans: dict, *, file, names, must_refuse, long_ok, out_dir: Path | None, tables=None
+):
     """A command line run: exit 0, or exit 2 with one line on stderr naming the file and a
     key, nothing in the output folder."""
     s = ans["status"]
@@ -131,10 +150,11 @@ def cli_violations(ans: dict, *, file, names, must_refuse, long_ok, out_dir: Pat
     if code != 2:
         out.append(("exit code", f"exit {code}: {err[-300:]!r}"))
     lines = [ln for ln in err.splitlines() if ln.strip()]
-    if len(lines) != 1:
-        out.append(("stderr", f"{len(lines)} lines on stderr: {err[-300:]!r}"))
+    count = ans.get("stderr_lines", len(lines))
+    if count != 1:
+        out.append(("stderr", f"{count} lines on stderr: {err[:300]!r}"))
     msg = lines[0] if lines else ""
-    out += [v for v in message_violations(msg, file, names) if v[0] != "several lines"]
+    out += [v for v in message_violations(msg, file, names, tables) if v[0] != "several lines"]
     return out + _written(out_dir)
 
 

@@ -1,4 +1,4 @@
-"""The process the hostile cases run in (started by :mod:`hostile.pool`, never imported by the
+"""The process the hostile cases run in (started by :mod:`hostile.workers`, never imported by the
 tests): it reads one JSON request per line on stdin, runs it, and answers one JSON line.
 
 A case that crashes the process (an abort, a segfault) or hangs takes only this process with it;
@@ -128,7 +128,9 @@ def op_cli(req: dict) -> dict:
         "status": "ok",
         "exit_code": r.exit_code,
         "stdout": r.stdout[-4000:],
-        "stderr": r.stderr[-4000:],
+        # the head (a message starts with the file's name), the lines counted over all of it
+        "stderr": r.stderr[:4000],
+        "stderr_lines": len([ln for ln in r.stderr.splitlines() if ln.strip()]),
         "exception": None,
     }
     if exc is not None and not isinstance(exc, SystemExit):
