@@ -128,19 +128,12 @@ def test_mutated_file(fmt, root, request):
             ({"op": "run", "format": fmt, "path": str(path)}, TIMEOUT_LIB_S),
             ({"op": "cli", "args": cli_args(fmt, path, out)}, TIMEOUT_CLI_S),
         )
-        v = [
-            ("library: " + c, d)
-            for c, d in check.library_violations(
-                lib, file=path, names=names, must_refuse=must, long_ok=long_ok
-            )
-        ]
-        v += [
-            ("command line: " + c, d)
-            for c, d in check.cli_violations(
-                cli, file=path, names=names, must_refuse=must, long_ok=long_ok, out_dir=out
-            )
-        ]
-        check.record(request.node.name, repr(m), v)  # fmt: skip
+        # the tables around the key: a message naming it inside another table blames wrongly
+        tables = None if m.kind == "unknown" else [p for p in m.path if isinstance(p, str)]
+        facts = dict(file=path, names=names, must_refuse=must, long_ok=long_ok, tables=tables)
+        v = [("library: " + c, d) for c, d in check.library_violations(lib, **facts)]
+        v += [("command line: " + c, d) for c, d in check.cli_violations(cli, out_dir=out, **facts)]
+        check.record(request.node.name, repr(m), v)
 
     case()
 
