@@ -44,6 +44,7 @@ ALLOWED = {
     ("design", "controller_poles"): {"complex"},
     ("design", "observer_poles"): {"complex"},
     ("Decision", "threshold"): {"inf"},
+    ("Decision", "arm_time"): {"inf"},  # never armed (the supervisor disarms so while it replans)
     ("Residuals", "nonlinear_observer"): {"none"},
     ("Residuals", "momentum_gain"): {"none"},
     ("Residuals", "bank"): {"none"},
@@ -193,7 +194,9 @@ def test_a_run_beyond_memory_is_the_memory_error_at_once():
     code, out, err = long_run(1e9, timeout=60.0)
     assert code == 3, f"exit {code} (-6: abort); stdout {out[-300:]!r}; stderr {err[-500:]!r}"
     line = out.strip().splitlines()[-1]
-    assert "memory" in line.lower() and any(u in line for u in ("GB", "MB", "bytes", "GiB")), line
+    assert "memory" in line.lower() and any(
+        u in line for u in ("GB", "MB", "bytes", "GiB", "TiB")
+    ), line
     assert float(line.split("after ")[1].split(" s")[0]) < 1.0, line
 
 
