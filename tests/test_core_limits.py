@@ -180,7 +180,8 @@ def test_a_plant_blown_up_by_a_fault_names_the_fault_not_the_model(robot, d, x_e
 
 
 def test_an_observer_pulled_off_by_a_measurement_names_the_observer_and_the_fault(robot, d, x_e):
-    faults = [Fault("sensor_offset", 4, 0.02, value=1e300)]
+    # a drift of 1e300 rad/s (an offset that large is refused as a Fault: beyond ±π rad)
+    faults = [Fault("sensor_drift", 4, 0.02, value=1e300)]
     cl = loop(robot, d, x_e, residuals=Residuals.fdi(), faults=faults)
     with pytest.raises(SimulationError) as e:
         cl.run(0.5)
@@ -192,7 +193,7 @@ def test_an_observer_pulled_off_by_a_measurement_names_the_observer_and_the_faul
         "momentum residual of joint 4",
     ) or msg.startswith("state of the observer bank's observer"), msg
     assert msg.endswith(
-        "a fault magnitude of 1e+300 rad (sensor_offset on joint 4 from t = 0.02 s)"
+        "a fault magnitude of 1e+300 rad/s (sensor_drift on joint 4 from t = 0.02 s)"
     )
 
 

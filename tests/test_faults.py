@@ -72,3 +72,20 @@ def test_every_model_has_its_equivalent_input_in_the_signature_table():
     # the class follows from the form: measurement faults are output steps or ramps
     for kind, (form, _) in EQUIVALENT_INPUT.items():
         assert (form.startswith("output")) == (FAULT_MODELS[kind].fault_class == "sensor"), kind
+
+
+def test_one_range_per_parameter_for_every_reader(paper5):
+    # the registry's bounds are what Fault, scenario files (in their units), campaign specs and
+    # FMECA charts accept, and the no-fault value what a chart's failure mode cannot take
+    from faultarm.scenario.keys import FAULT_PARAMETERS
+
+    m = FAULT_MODELS["actuator_effectiveness"]
+    assert m.bounds == (0.0, 1.0) and m.identity == 1.0
+    assert FAULT_MODELS["sensor_offset"].bounds == (-math.pi, math.pi)
+    Fault("actuator_effectiveness", 1, 0.0, 1.0)  # the edge is valid in a simulation
+    with pytest.raises(ScenarioError, match=r"factor must be in \[0, 1\], got 1.5"):
+        Fault("actuator_effectiveness", 1, 0.0, 1.5)
+    with pytest.raises(ScenarioError, match=r"offset must be in \[-3.14159, 3.14159\]"):
+        Fault("sensor_offset", 1, 0.0, 4.0)
+    key = FAULT_PARAMETERS["sensor_offset"]
+    assert (key.min, key.max) == (-180.0, 180.0)

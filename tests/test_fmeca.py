@@ -224,7 +224,15 @@ def test_missing_field_names_the_row_and_field(tmp_path):
         ),
         (
             {"fault_model": "actuator_effectiveness", "parameters": {"factor": 1.0}},
-            r"parameters\.factor: .*\[0, 1\)",
+            r"parameters\.factor: actuator_effectiveness with factor = 1 is no fault",
+        ),
+        (
+            {"fault_model": "actuator_effectiveness", "parameters": {"factor": 1.5}},
+            r"parameters\.factor: factor must be in \[0, 1\] \(1\), got 1\.5",
+        ),
+        (
+            {"fault_model": "sensor_offset", "parameters": {"offset": 4.0}},
+            r"parameters\.offset: offset must be in \[-3\.14159, 3\.14159\] \(rad\), got 4\.0",
         ),
         (
             {"fault_model": "joint_locked", "residual": "kalman"},

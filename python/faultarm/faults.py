@@ -37,6 +37,10 @@ class FaultModel:
     nominal : a physically meaningful magnitude (SI) used when none is given.
     needs_motion : the fault leaves no trace on a joint at rest (a stuck encoder, a jam), so
         its onset must fall during a motion to be observable.
+    bounds : (low, high) the parameter's meaningful range (SI, closed): an offset within ±π
+        rad, a factor in [0, 1]; (−inf, inf) where any finite value means something.
+    identity : the parameter value that makes no fault (an offset, rate or torque of 0, a
+        factor of 1), or None; a failure mode of a chart cannot have it.
     """
 
     kind: str
@@ -47,6 +51,8 @@ class FaultModel:
     file_scale: float
     nominal: float
     needs_motion: bool
+    bounds: tuple[float, float] = (-math.inf, math.inf)
+    identity: float | None = None
 
 
 # What the core does not know: file key, its scale, nominal magnitude, needs motion. The
@@ -63,13 +69,23 @@ _FILE: dict[str, tuple[str | None, float, float, bool]] = {
     "actuator_effectiveness": ("factor", 1.0, 0.3, False),
     "joint_locked": (None, 1.0, 0.0, True),
 }
+# The parameter's range and its no-fault value, where it has them.
+_RANGE: dict[str, tuple[tuple[float, float], float | None]] = {
+    "sensor_offset": ((-math.pi, math.pi), 0.0),
+    "sensor_drift": ((-math.inf, math.inf), 0.0),
+    "actuator_torque": ((-math.inf, math.inf), 0.0),
+    "actuator_effectiveness": ((0.0, 1.0), 1.0),
+}
 
 
 def _registry() -> dict[str, FaultModel]:
     out = {}
     for kind, cls, parameter, unit in _core.fault_kinds():
         file_key, scale, nominal, motion = _FILE[kind]
-        out[kind] = FaultModel(kind, cls, parameter, unit, file_key, scale, nominal, motion)
+        bounds, identity = _RANGE.get(kind, ((-math.inf, math.inf), None))
+        out[kind] = FaultModel(
+            kind, cls, parameter, unit, file_key, scale, nominal, motion, bounds, identity
+        )
     return out
 
 
@@ -146,9 +162,11 @@ class Fault:
             raise ScenarioError(f"{where}: onset must be a time >= 0 (s), got {self.onset:g}")
         if not self.end > self.onset:
             raise ScenarioError(f"{where}: end must be after onset")
-        if self.kind == "actuator_effectiveness" and not 0.0 <= self.value <= 1.0:
+        lo, hi = FAULT_MODELS[self.kind].bounds
+        if not lo <= self.value <= hi:
             raise ScenarioError(
-                f"fault actuator_effectiveness on joint {self.joint}: factor must be in [0, 1], got {self.value}"
+                f"fault {self.kind} on joint {self.joint}: "
+                f"{FAULT_MODELS[self.kind].parameter} must be in [{lo:g}, {hi:g}], got {self.value}"
             )
 
     @property

@@ -273,10 +273,10 @@ def _validate(values: Mapping[str, Any]) -> dict[str, Any]:
                     )
                 if f == "onsets_by_model":
                     table[kind] = _numbers(f, v, "", kind, min=0, unique=True, nonempty=True)
-                elif kind == "actuator_effectiveness":
-                    table[kind] = _numbers(f, v, "", kind, min=0, max=1, nonempty=True)
-                else:
-                    table[kind] = _numbers(f, v, "", kind, nonempty=True)
+                else:  # within the model's range (the registry's bounds)
+                    lo, hi = FAULT_MODELS[kind].bounds
+                    rng = {k: b for k, b in (("min", lo), ("max", hi)) if math.isfinite(b)}
+                    table[kind] = _numbers(f, v, "", kind, nonempty=True, **rng)
             out[f] = table
     if out.get("cells") is not None:
         cells = []

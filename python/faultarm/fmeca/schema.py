@@ -489,12 +489,12 @@ def _check_parameter(fm: str, name: str, raw: Any, fail) -> tuple[float, ...]:
         if not (is_num(v) and math.isfinite(v)):
             raise fail(fld, f"expected finite numbers ({PARAMETER_UNITS[name]}), got {v!r}")
         v = float(v)
-        if name == "factor" and not 0.0 <= v < 1.0:
-            raise fail(fld, f"loss-of-effectiveness factor must be in [0, 1), got {v!r}")
-        if name in ("offset", "rate", "torque") and v == 0.0:
-            raise fail(fld, f"{fm} of size 0 is no fault")
-        if name == "offset" and abs(v) > math.pi:
-            raise fail(fld, f"offset beyond ±π rad is not meaningful, got {v!r}")
+        model = _REGISTRY[fm]  # the range and the no-fault value of the model's parameter
+        lo, hi = model.bounds
+        if not lo <= v <= hi:
+            raise fail(fld, f"{name} must be in [{lo:g}, {hi:g}] ({model.unit}), got {v!r}")
+        if v == model.identity:
+            raise fail(fld, f"{fm} with {name} = {v:g} is no fault")
         out.append(v)
     if len(set(out)) != len(out):
         raise fail(fld, f"repeated magnitude in {out}")

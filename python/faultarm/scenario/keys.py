@@ -125,8 +125,9 @@ SENSOR_KEYS = _table(
 )
 
 _FAULT_PARAMETER_RANGES: dict[str, dict] = {
-    "offset_deg": {"min": -180.0, "max": 180.0},
-    "factor": {"min": 0.0, "max": 1.0},
+    m.file_key: {"min": m.bounds[0] / m.file_scale, "max": m.bounds[1] / m.file_scale}
+    for m in FAULT_MODELS.values()
+    if m.file_key is not None and all(math.isfinite(b) for b in m.bounds)
 }
 _FAULT_PARAMETER_UNITS = {
     "offset_deg": "deg",
