@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from axes_lines import hlines, vlines
 from matplotlib.figure import Figure
 
 import faultarm
@@ -154,24 +155,6 @@ def test_outputs(local, tmp_path):
     assert len(table) == 35 and set(MEASURED_COLUMNS) <= set(table.columns)
 
 
-def _hlines(ax) -> list[float]:
-    """y of the horizontal lines drawn across the axes (axhline)."""
-    return sorted(
-        float(ln.get_ydata()[0])
-        for ln in ax.lines
-        if list(ln.get_xdata()) == [0, 1] and ln.get_ydata()[0] == ln.get_ydata()[1]
-    )
-
-
-def _vlines(ax) -> list[float]:
-    """x of the vertical lines drawn across the axes (axvline)."""
-    return sorted(
-        float(ln.get_xdata()[0])
-        for ln in ax.lines
-        if list(ln.get_ydata()) == [0, 1] and ln.get_xdata()[0] == ln.get_xdata()[1]
-    )
-
-
 def test_figures(local):
     for fig in (delay_figure(local), roc_figure(local), confusion_figure(local)):
         assert isinstance(fig, Figure) and fig.axes
@@ -269,9 +252,9 @@ def test_example_residuals_figure_divides_by_the_thresholds(local):
         for j, ln in enumerate(data):
             np.testing.assert_array_equal(ln.get_xdata(), sim.t)
             np.testing.assert_array_equal(ln.get_ydata(), np.abs(r[:, j] / thr[fam][j]))
-        assert _hlines(ax) == [1.0]  # the threshold, on every panel
+        assert hlines(ax) == [1.0]  # the threshold, on every panel
         marks = [0.24] + ([sim.detection.t] if sim.detection is not None else [])
-        assert _vlines(ax) == sorted(marks)
+        assert vlines(ax) == sorted(marks)
     assert fig.axes[-1].get_xlabel() == "t (s)"
 
 

@@ -6,6 +6,7 @@ import re
 
 import numpy as np
 import pytest
+from axes_lines import hlines, vlines
 from click.testing import CliRunner
 
 import faultarm as fa
@@ -31,24 +32,6 @@ def paper_out(tmp_path_factory):
     assert result.exit_code == 0, result.output
     assert len(runs) == 1
     return out, result.output, runs[0]
-
-
-def _hlines(ax) -> list[float]:
-    """y of the horizontal lines drawn across the axes (axhline)."""
-    return sorted(
-        float(ln.get_ydata()[0])
-        for ln in ax.lines
-        if list(ln.get_xdata()) == [0, 1] and ln.get_ydata()[0] == ln.get_ydata()[1]
-    )
-
-
-def _vlines(ax) -> list[float]:
-    """x of the vertical lines drawn across the axes (axvline)."""
-    return sorted(
-        float(ln.get_xdata()[0])
-        for ln in ax.lines
-        if list(ln.get_ydata()) == [0, 1] and ln.get_xdata()[0] == ln.get_xdata()[1]
-    )
 
 
 def test_outputs_are_written(paper_out):
@@ -160,21 +143,21 @@ def test_figures_draw_the_runs(paper_out):
     for j, ln in enumerate(joints):
         np.testing.assert_array_equal(ln.get_ydata(), res.r_luenberger[:, j])
     thr = run.paper_thresholds
-    np.testing.assert_array_equal(_hlines(ax), sorted([*thr, *(-thr)]))
-    assert _vlines(ax) == sorted([onset, res.detection.t])
+    np.testing.assert_array_equal(hlines(ax), sorted([*thr, *(-thr)]))
+    assert vlines(ax) == sorted([onset, res.detection.t])
     assert ax.get_xlabel() == "t (s)" and ax.get_ylabel().endswith("(rad)")
     # the momentum residual with its own thresholds, in N m
     ax = figs["fig3_momentum"].axes[0]
     thr = run.fdi_thresholds["momentum"]
-    np.testing.assert_array_equal(_hlines(ax), sorted([*thr, *(-thr)]))
+    np.testing.assert_array_equal(hlines(ax), sorted([*thr, *(-thr)]))
     assert ax.get_ylabel() == "momentum residual (N m)"
-    assert _vlines(ax) == sorted([onset, run.fdi_result.detection.t])
+    assert vlines(ax) == sorted([onset, run.fdi_result.detection.t])
     # trajectories: angles (deg) with the operating point dotted, and voltages
     ax1, ax2 = figs["trajectories"].axes
     for j in range(5):
         np.testing.assert_array_equal(ax1.lines[2 * j].get_ydata(), np.degrees(res.q[:, j]))
         np.testing.assert_array_equal(ax2.lines[j].get_ydata(), res.v_applied[:, j])
-    np.testing.assert_allclose(_hlines(ax1), sorted(np.degrees(run.operating_point.q_e)))
+    np.testing.assert_allclose(hlines(ax1), sorted(np.degrees(run.operating_point.q_e)))
     assert (ax1.get_ylabel(), ax2.get_ylabel()) == ("joint angle (deg)", "applied voltage (V)")
     # the FDI campaign's confusion matrix: one number per non-empty cell, summing to the runs
     ax = figs["fdi_confusion"].axes[0]
