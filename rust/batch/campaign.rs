@@ -147,77 +147,27 @@ pub fn run_batch(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::decision::{DecisionConfig, Family};
+    use crate::decision::Family;
     use crate::faults::{Fault, FaultKind};
-    use crate::model::PAPER5_TOML;
-    use crate::observer::LinearObserver;
-    use crate::sim::{Controller, ResidualConfig, Sensors, VelocitySource};
-    use nalgebra::{DMatrix, DVector};
 
-    /// A short run of paper5 holding a pose, with a torque fault of 3 N m on joint 1 at 0.05 s
-    /// and the momentum residual and nonlinear observer on.
+    /// A short run of paper5 holding a pose (the sim tests' configuration at 1 ms), with a
+    /// torque fault of 3 N m on joint 1 at 0.05 s, the momentum residual, the nonlinear
+    /// observer and the innovation thresholds on, the bank off.
     fn job() -> Job {
-        let model = Model::from_toml_str(PAPER5_TOML, "paper5").unwrap();
-        let n = 5;
-        let q0 = [0.3, -0.2, 0.7, 0.1, -0.4];
-        let cfg = SimConfig {
-            dt: 1e-3,
-            controller: Controller {
-                q_ref: q0.to_vec(),
-                v_e: vec![0.0; n],
-                kp: DMatrix::identity(n, n) * 50.0,
-                kv: DMatrix::zeros(n, n),
-                position_from_estimate: vec![false; n],
-            },
-            observer: LinearObserver {
-                phi: DMatrix::identity(n, n) * 0.9,
-                gamma_v: DMatrix::zeros(n, n),
-                gamma_y: DMatrix::identity(n, n) * 0.1,
-                c: DMatrix::identity(n, n),
-                d: DMatrix::identity(n, n) * 0.01,
-                q_e: DVector::zeros(n),
-                v_e: DVector::zeros(n),
-            },
-            sensors: Sensors {
-                noise_std: vec![1e-4; n],
-                resolution: vec![0.0; n],
-                seed: 3,
-            },
-            faults: vec![Fault {
-                kind: FaultKind::ActuatorTorque(3.0),
-                joint: 1,
-                onset: 0.05,
-                end: f64::INFINITY,
-            }],
-            residuals: ResidualConfig {
-                model: model.clone(),
-                nonlinear_observer: Some(vec![30.0; n]),
-                momentum_gain: Some(vec![20.0; n]),
-                velocity_source: VelocitySource::LinearObserver,
-                bank: None,
-            },
-            decision: DecisionConfig {
-                thresholds: [
-                    Some(vec![0.01; n]),
-                    Some(vec![0.5; n]),
-                    Some(vec![0.01; n]),
-                    None,
-                ],
-                hold: 0.0,
-                arm_time: 0.01,
-                isolation_window: 0.01,
-                persistence: 0.01,
-                jump_ratio: 4.0,
-                enabled: vec![true; n],
-            },
-            record_every: 1,
+        let fault = Fault {
+            kind: FaultKind::ActuatorTorque(3.0),
+            joint: 1,
+            onset: 0.05,
+            end: f64::INFINITY,
         };
-        let x0: Vec<f64> = q0.iter().cloned().chain([0.0; 5]).collect();
+        let (model, mut cfg, x0) = crate::sim::tests::config(1e-3, vec![fault]);
+        cfg.residuals.bank = None;
+        cfg.decision.thresholds[Family::Innovation as usize] = Some(vec![0.01; model.n()]);
         Job {
             model,
             cfg,
             x0,
-            z0: vec![0.0; n],
+            z0: vec![0.0; 5],
             t_end: 0.1,
             split: 0.05,
             watch_from: 0.01,

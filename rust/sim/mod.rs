@@ -32,7 +32,7 @@ mod limits;
 mod record;
 mod step;
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;
 
 pub use config::{Controller, ResidualConfig, Sensors, SimConfig, VelocitySource};
 pub use error::SimError;

@@ -10,7 +10,7 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// paper5 holding a pose under a proportional law, the FDI generators on (nonlinear observer,
 /// momentum residual, bank), at `dt`, with `faults`.
-fn config(dt: f64, faults: Vec<Fault>) -> (Model, SimConfig, Vec<f64>) {
+pub(crate) fn config(dt: f64, faults: Vec<Fault>) -> (Model, SimConfig, Vec<f64>) {
     let model = Model::from_toml_str(PAPER5_TOML, "paper5").unwrap();
     let n = 5;
     let q0 = [0.3, -0.2, 0.7, 0.1, -0.4];
