@@ -368,6 +368,17 @@ def test_a_small_grid_counts_its_runs(tmp_path):
         ]  # fmt: skip
         assert m["isolated_correctly"] == len(right)
         assert m["isolation_accuracy"] == len(right) / len(det_iso)
+        dete = {tuple(x) for x in c.detectable}
+        assert iso <= dete  # an isolable mode is detectable
+
+        def key(r):
+            return (r["fault_model"], r["joint"], r["value"], r["onset"])
+
+        det_d = [r for r in det if key(r) in dete]
+        missed_d = [r for r in missed if key(r) in dete]
+        assert m["detectable_detected"] == len(det_d)
+        assert m["detectable_missed"] == len(missed_d)
+        assert m["detection_probability_detectable"] == len(det_d) / (len(det_d) + len(missed_d))
         alarms = sum(
             1 for r in runs
             if not math.isnan(r["detection_t"]) and (r["fault_model"] == "none" or r["detection_t"] < r["onset"])
@@ -446,6 +457,41 @@ def test_isolable_modes_by_their_predicted_signatures(paper5):
         who = (fa.faults.fault_class(m[0]), m[1])
         others = [sigs[o] for o in modes if (fa.faults.fault_class(o[0]), o[1]) != who]
         assert (m in iso) == (any(sigs[m]) and sigs[m] not in others)
+
+
+def test_detectable_modes_by_their_predicted_signatures(paper5):
+    """A mode is structurally detectable when its predicted signature is not empty. paper5's
+    joint 1 (a vertical axis) carries no torque at rest, so losing 70 % of its drive's
+    effectiveness there changes nothing a residual can see; during the motion it does; its
+    elbow, holding against gravity, answers at rest too."""
+    from faultarm.campaign.grid import detectable_modes, predicted_signatures
+    from faultarm.fdi import calibrate_thresholds
+    from faultarm.fdi.setup import onset_state
+
+    setup = FDISetup.default(paper5)
+    thr = calibrate_thresholds(setup, n_runs=2)
+    modes = [
+        ("actuator_effectiveness", 1, 0.3, 3.0),
+        ("actuator_effectiveness", 1, 0.3, 0.3),
+        ("actuator_effectiveness", 2, 0.3, 3.0),
+        ("joint_locked", 2, 0.0, 3.0),
+        ("actuator_torque", 1, 5.0, 3.0),
+    ]
+    runs = [{"fault_model": k, "joint": j, "value": v, "onset": t} for k, j, v, t in modes]
+    sigs = predicted_signatures(setup, thr, runs)
+    dete = detectable_modes(setup, thr, runs)
+    assert dete == {m for m in modes if any(sigs[m])}
+    assert dete == {
+        ("actuator_effectiveness", 1, 0.3, 0.3),
+        ("actuator_effectiveness", 2, 0.3, 3.0),
+        ("actuator_torque", 1, 5.0, 3.0),
+    }
+    # the defining property behind the first: joint 1's torque at rest, so the torque a loss
+    # of effectiveness removes, is far below its momentum threshold
+    st = onset_state(setup, 3.0)
+    lost = 0.7 * abs(paper5.motors.torque_per_volt[0] * st.v[0])
+    assert lost < 0.01 * thr.values["momentum"][0]
+    assert abs(paper5.gravity(st.q)[0]) < 1e-9
 
 
 def test_the_grid_command(tmp_path):

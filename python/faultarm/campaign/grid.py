@@ -22,8 +22,9 @@ mismatch (:class:`faultarm.variants.Mismatch`):
   per 100 h), each calibrated on the cell's own calibration runs; ``decision_rules`` (a
   ``DecisionRule`` by name) overrides one.
 
-Per cell: detection probability, isolation accuracy (class and joint) over the structurally
-isolable failure modes (:func:`isolable_modes`), false alarms per hour of fault-free
+Per cell: detection probability, over every faulty run and over the structurally detectable
+failure modes (:func:`detectable_modes`), isolation accuracy (class and joint) over the
+structurally isolable ones (:func:`isolable_modes`), false alarms per hour of fault-free
 operation, median and 95th-percentile delay, the ROC curve (threshold scale), and the cost.
 The target cells (model error ``target_error``, plant friction ``published``) run
 ``target_fault_free_hours`` of fault-free operation. ``docs/mismatch.md`` describes it.
@@ -57,6 +58,8 @@ __all__ = [
     "GridCell",
     "GridResult",
     "run_grid",
+    "predicted_signatures",
+    "detectable_modes",
     "isolable_modes",
     "cell_metrics",
     "fault_free_data",
@@ -183,6 +186,8 @@ class GridCell:
     cost: dict[str, float] = field(default_factory=dict)
     #: The arm's structurally isolable modes (fault model, joint, magnitude, onset).
     isolable: list[tuple] = field(default_factory=list)
+    #: The arm's structurally detectable modes (fault model, joint, magnitude, onset).
+    detectable: list[tuple] = field(default_factory=list)
     #: The residual model an ``identified`` cell ran (None for the others).
     model: Robot | None = None
 
@@ -205,7 +210,8 @@ class GridCell:
         )
 
     def to_dict(self) -> dict[str, Any]:
-        """A JSON-able dict: coordinates, status, metrics, ROC, cost, isolable modes."""
+        """A JSON-able dict: coordinates, status, metrics, ROC, cost, isolable and
+        detectable modes."""
         return {
             "robot": self.robot,
             "model_error": self.model_error,
@@ -218,6 +224,7 @@ class GridCell:
             "roc": self.roc,
             "cost": self.cost,
             "isolable_modes": [list(m) for m in self.isolable],
+            "detectable_modes": [list(m) for m in self.detectable],
             "thresholds": None if self.result is None else self.result.thresholds.to_dict(),
             # the adaptive envelope's or the CUSUM's calibration on the cell's runs
             "calibration": None if self.result is None else self.result.calibration,
@@ -228,15 +235,13 @@ def _has_coulomb(robot: Robot) -> bool:
     return bool(np.any(np.asarray(robot.motors.coulomb_friction) != 0))
 
 
-def isolable_modes(
+def predicted_signatures(
     setup: FDISetup, thresholds: Thresholds, runs: Sequence[Mapping[str, Any]]
-) -> set[tuple[str, int, float, float]]:
-    """The failure modes (fault model, joint, magnitude, onset) of ``runs`` that are
-    structurally isolable: at its onset, the mode's predicted signature
-    (:func:`~faultarm.fdi.structural_signatures`, channels whose predicted peak over
-    ``ISOLABILITY_WINDOW`` exceeds the threshold) is not empty and differs from the predicted
-    signature of every mode of another class or joint at that onset, so that class and joint
-    follow from which channels answer (modes of the same class and joint may share one)."""
+) -> dict[tuple[str, int, float, float], tuple[bool, ...]]:
+    """The predicted signature of each failure mode (fault model, joint, magnitude, onset) of
+    ``runs`` at its onset: which channels' predicted peak over ``ISOLABILITY_WINDOW``
+    (:func:`~faultarm.fdi.structural_signatures`, the generators linearized at the fault-free
+    closed loop's state at the onset) exceeds its threshold."""
     modes = sorted(
         {
             (r["fault_model"], int(r["joint"]), float(r["value"]), float(r["onset"]))
@@ -244,27 +249,58 @@ def isolable_modes(
             if r["fault_model"] != "none"
         }
     )
+    sigs: dict[tuple[str, int, float, float], tuple[bool, ...]] = {}
+    for kind, j, v, onset in modes:
+        table = structural_signatures(
+            setup,
+            thresholds,
+            onset=onset,
+            window=ISOLABILITY_WINDOW,
+            kinds=[kind],
+            joints=[j],
+            magnitudes={kind: v},
+        )
+        sigs[(kind, j, v, onset)] = tuple(bool(x) for x in table.signature()[0])
+    return sigs
+
+
+def detectable_modes(
+    setup: FDISetup,
+    thresholds: Thresholds,
+    runs: Sequence[Mapping[str, Any]],
+    *,
+    signatures: Mapping[tuple, tuple[bool, ...]] | None = None,
+) -> set[tuple[str, int, float, float]]:
+    """The failure modes of ``runs`` that are structurally detectable: their predicted
+    signature at the onset (:func:`predicted_signatures`) is not empty, some channel's
+    predicted peak exceeds its threshold. A fault whose equivalent input is nil at its onset
+    (a loss of effectiveness of a joint that carries no torque, a jam or a stuck encoder at
+    rest) is not: no residual answers it. ``signatures``: computed already."""
+    sigs = predicted_signatures(setup, thresholds, runs) if signatures is None else signatures
+    return {m for m, s in sigs.items() if any(s)}
+
+
+def isolable_modes(
+    setup: FDISetup,
+    thresholds: Thresholds,
+    runs: Sequence[Mapping[str, Any]],
+    *,
+    signatures: Mapping[tuple, tuple[bool, ...]] | None = None,
+) -> set[tuple[str, int, float, float]]:
+    """The failure modes (fault model, joint, magnitude, onset) of ``runs`` that are
+    structurally isolable: at its onset, the mode's predicted signature
+    (:func:`predicted_signatures`) is not empty and differs from the predicted signature of
+    every mode of another class or joint at that onset, so that class and joint follow from
+    which channels answer (modes of the same class and joint may share one).
+    ``signatures``: computed already."""
+    sigs = predicted_signatures(setup, thresholds, runs) if signatures is None else signatures
     out: set[tuple[str, int, float, float]] = set()
-    for onset in sorted({m[3] for m in modes}):
-        at = [m for m in modes if m[3] == onset]
-        sigs: dict[tuple, tuple[bool, ...]] = {}
-        for kind, j, v, _ in at:
-            table = structural_signatures(
-                setup,
-                thresholds,
-                onset=onset,
-                window=ISOLABILITY_WINDOW,
-                kinds=[kind],
-                joints=[j],
-                magnitudes={kind: v},
-            )
-            sigs[(kind, j, v, onset)] = tuple(bool(x) for x in table.signature()[0])
-        for m, s in sigs.items():
-            who = (fault_class(m[0]), m[1])
-            if any(s) and all(
-                s != t for mm, t in sigs.items() if (fault_class(mm[0]), mm[1]) != who
-            ):
-                out.add(m)
+    for m, s in sigs.items():
+        who = (fault_class(m[0]), m[1])
+        if any(s) and all(
+            s != t for mm, t in sigs.items() if mm[3] == m[3] and (fault_class(mm[0]), mm[1]) != who
+        ):
+            out.add(m)
     return out
 
 
@@ -272,9 +308,12 @@ def _percentile(x: Sequence[float], q: float) -> float:
     return float(np.percentile(np.asarray(x, dtype=float), q)) if len(x) else math.nan
 
 
-def cell_metrics(result: CampaignResult, isolable: set[tuple]) -> dict[str, Any]:
-    """The grid's numbers of one campaign: detection probability over every faulty run and
-    over the isolable modes' runs, isolation accuracy (class and joint) over the detected runs
+def cell_metrics(
+    result: CampaignResult, isolable: set[tuple], detectable: set[tuple] | None = None
+) -> dict[str, Any]:
+    """The grid's numbers of one campaign: detection probability over every faulty run, over
+    the structurally detectable modes' runs (``detectable``; None: every faulty run) and over
+    the isolable modes' runs, isolation accuracy (class and joint) over the detected runs
     of the isolable modes, false alarms per hour of fault-free operation (pooled, as
     :meth:`CampaignResult.false_alarms`), median and 95th-percentile delay over the detected
     runs. Each a count over the campaign's run records."""
@@ -289,6 +328,8 @@ def cell_metrics(result: CampaignResult, isolable: set[tuple]) -> dict[str, Any]
         return det, missed, (det / (det + missed) if det + missed else math.nan)
 
     det_all, missed_all, pd_all = pd(faulty)
+    det_rows = faulty if detectable is None else [r for r in faulty if mode(r) in detectable]
+    det_det, missed_det, pd_det = pd(det_rows)
     iso_rows = [r for r in faulty if mode(r) in isolable]
     det_iso, missed_iso, pd_iso = pd(iso_rows)
     detected_iso = [r for r in iso_rows if r["outcome"] == "detected"]
@@ -302,6 +343,11 @@ def cell_metrics(result: CampaignResult, isolable: set[tuple]) -> dict[str, Any]
         "missed": missed_all,
         "masked": sum(1 for r in faulty if r["outcome"] == "masked"),
         "detection_probability": pd_all,
+        "detectable_modes": len({mode(r) for r in det_rows}),
+        "detectable_runs": len(det_rows),
+        "detectable_detected": det_det,
+        "detectable_missed": missed_det,
+        "detection_probability_detectable": pd_det,
         "isolable_modes": len(isolable),
         "isolable_runs": len(iso_rows),
         "isolable_detected": det_iso,
@@ -480,6 +526,7 @@ class GridResult:
             if c.result is None:
                 continue
             iso = {tuple(m) for m in c.isolable}
+            dete = {tuple(m) for m in c.detectable}
             for r in c.result.runs:
                 row = {
                     "robot": c.robot,
@@ -491,6 +538,9 @@ class GridResult:
                     "isolable": r["fault_model"] != "none"
                     and (r["fault_model"], int(r["joint"]), float(r["value"]), float(r["onset"]))
                     in iso,
+                    "detectable": r["fault_model"] != "none"
+                    and (r["fault_model"], int(r["joint"]), float(r["value"]), float(r["onset"]))
+                    in dete,
                 }
                 if w is None:
                     w = csv.DictWriter(buf, fieldnames=list(row), lineterminator="\n")
@@ -507,6 +557,7 @@ class GridResult:
             "residual model",
             "decision",
             "P_D",
+            "P_D (detectable)",
             "isolation (class and joint)",
             "false alarms / h (fault-free h)",
             "median / p95 delay (ms)",
@@ -523,6 +574,7 @@ class GridResult:
                         c.plant_friction,
                         c.residual_model,
                         c.decision,
+                        "",
                         "",
                         "",
                         "",
@@ -546,6 +598,8 @@ class GridResult:
                     c.decision,
                     f"{m['detection_probability']:.2f} ({m['detected']}/"
                     f"{m['detected'] + m['missed']})",
+                    f"{m['detection_probability_detectable']:.2f} ({m['detectable_detected']}/"
+                    f"{m['detectable_detected'] + m['detectable_missed']})",
                     f"{m['isolation_accuracy']:.2f} ({m['isolated_correctly']}/"
                     f"{m['isolable_detected']})",
                     fa_text,
@@ -609,18 +663,18 @@ def _cell_spec(grid: GridSpec, cell: GridCell, robot: Robot) -> CampaignSpec:
     return replace(base, **kw)
 
 
-def _exact_isolable(
+def _exact_structure(
     grid: GridSpec, nominal: Robot, cell: GridCell, setup: FDISetup, result: CampaignResult
-) -> set[tuple]:
-    """The arm's structurally isolable modes, always on the exact model with the plant
-    without Coulomb friction (the cell at 0 %, ``none``, ``nominal``; calibrated here when the
-    grid's first cell is another), so that every grid counts the same modes."""
+) -> tuple[set[tuple], set[tuple]]:
+    """The arm's structurally isolable and detectable modes, always on the exact model with
+    the plant without Coulomb friction (the cell at 0 %, ``none``, ``nominal``; calibrated
+    here when the grid's first cell is another), so that every grid counts the same modes."""
     if (
         cell.model_error == 0
         and cell.residual_model == "nominal"
         and (cell.plant_friction == "none" or not _has_coulomb(nominal))
     ):
-        return isolable_modes(setup, result.thresholds, result.runs)
+        return _structure(setup, result.thresholds, result.runs)
     from faultarm.fdi import calibrate_thresholds
 
     exact = GridCell(cell.robot, 0.0, "none", "nominal", "fixed")
@@ -634,7 +688,15 @@ def _exact_isolable(
         margin=spec.margin,
         floors=spec.floors,
     )
-    return isolable_modes(setup0, thr, result.runs)
+    return _structure(setup0, thr, result.runs)
+
+
+def _structure(setup: FDISetup, thr: Thresholds, runs) -> tuple[set[tuple], set[tuple]]:
+    sigs = predicted_signatures(setup, thr, runs)
+    return (
+        isolable_modes(setup, thr, runs, signatures=sigs),
+        detectable_modes(setup, thr, runs, signatures=sigs),
+    )
 
 
 def run_grid(
@@ -676,6 +738,7 @@ def run_grid(
         nominal = Robot.load(name)
         coulomb = _has_coulomb(nominal)
         isolable: set | None = None
+        detectable: set = set()
         done: dict[tuple, GridCell] = {}
         for pf in grid.plant_friction:
             for e in grid.model_errors:
@@ -746,10 +809,13 @@ def run_grid(
                         result = run_campaign(spec, setup=setup, decision=rule, progress=progress)
                         wall = time.perf_counter() - t0
                         if isolable is None:
-                            isolable = _exact_isolable(grid, nominal, cell, setup, result)
+                            isolable, detectable = _exact_structure(
+                                grid, nominal, cell, setup, result
+                            )
                         cell.result = result
                         cell.isolable = sorted(isolable)
-                        cell.metrics = cell_metrics(result, isolable)
+                        cell.detectable = sorted(detectable)
+                        cell.metrics = cell_metrics(result, isolable, detectable)
                         roc = result.roc()
                         cell.roc = {k: [float(x) for x in v] for k, v in roc.items()}
                         sim = math.fsum(r["t_end"] for r in result.runs)
@@ -811,35 +877,46 @@ def roc_figure(result: GridResult, robot: str, *, plant_friction: str | None = N
 
 
 def error_figure(result: GridResult, robot: str):
-    """Detection probability and isolation accuracy against the model error, one line per
-    plant friction and residual model (decision ``fixed``)."""
+    """Detection probability (over the structurally detectable modes) and isolation accuracy
+    (over the isolable ones) against the model error, one row per decision, one line per
+    plant friction and residual model."""
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(9.0, 3.8), constrained_layout=True, sharex=True)
-    series: dict[tuple[str, str], list[tuple[float, float, float]]] = {}
-    for c in result.cells:
-        if c.robot != robot or not c.metrics or c.decision != "fixed":
-            continue
-        if c.status.startswith("same_as"):
-            continue
-        series.setdefault((c.plant_friction, c.residual_model), []).append(
-            (
-                100 * c.model_error,
-                c.metrics["detection_probability"],
-                c.metrics["isolation_accuracy"],
+    decisions = list(dict.fromkeys(c.decision for c in result.cells if c.robot == robot))
+    fig, axes = plt.subplots(
+        len(decisions),
+        2,
+        figsize=(9.0, 2.6 * len(decisions) + 0.8),
+        constrained_layout=True,
+        sharex=True,
+        squeeze=False,
+    )
+    for row, dn in zip(axes, decisions, strict=True):
+        series: dict[tuple[str, str], list[tuple[float, float, float]]] = {}
+        for c in result.cells:
+            if c.robot != robot or not c.metrics or c.decision != dn:
+                continue
+            if c.status.startswith("same_as"):
+                continue
+            series.setdefault((c.plant_friction, c.residual_model), []).append(
+                (
+                    100 * c.model_error,
+                    c.metrics["detection_probability_detectable"],
+                    c.metrics["isolation_accuracy"],
+                )
             )
-        )
-    for (pf, rm), pts in series.items():
-        pts.sort()
-        x = [p[0] for p in pts]
-        for ax, k in zip(axes, (1, 2), strict=True):
-            ax.plot(x, [p[k] for p in pts], marker="o", label=f"plant {pf}, model {rm}")
-    axes[0].set_ylabel("detection probability")
-    axes[1].set_ylabel("isolation accuracy (isolable modes)")
-    for ax in axes:
+        for (pf, rm), pts in series.items():
+            pts.sort()
+            x = [p[0] for p in pts]
+            for ax, k in zip(row, (1, 2), strict=True):
+                ax.plot(x, [p[k] for p in pts], marker="o", label=f"plant {pf}, model {rm}")
+        row[0].set_ylabel(f"{dn}\ndetection (detectable)")
+        row[1].set_ylabel("isolation (isolable)")
+        for ax in row:
+            ax.set_ylim(-0.02, 1.02)
+            ax.grid(True, alpha=0.3)
+    for ax in axes[-1]:
         ax.set_xlabel("model error (%)")
-        ax.set_ylim(-0.02, 1.02)
-        ax.grid(True, alpha=0.3)
-    axes[1].legend(fontsize=7)
-    fig.suptitle(f"{Path(robot).stem}: FDI against the model error (fixed thresholds)")
+    axes[0][1].legend(fontsize=7)
+    fig.suptitle(f"{Path(robot).stem}: FDI against the model error, per decision")
     return fig
