@@ -1,9 +1,12 @@
 """The figure of the mismatch grid's target cells (docs/mismatch_targets.png): per arm,
-detection probability and isolation accuracy of each residual model and decision, against
-the issue's targets (0.97, 0.95).
+detection probability (over every faulty run, and over the structurally detectable modes)
+and isolation accuracy of each residual model and decision, against the issue's targets
+(0.97, 0.95).
 
 Usage: ``python benches/grid_targets_figure.py OUT.png SUMMARY.json [SUMMARY.json ...]``,
-each ``summary.json`` written by ``faultarm grid python/faultarm/models/grid_targets.toml``.
+each ``summary.json`` written by ``faultarm grid`` (``grid_example.toml`` or
+``grid_targets.toml``); the target cells are those at 5 % model error with the published
+friction in the plant.
 """
 
 from __future__ import annotations
@@ -20,18 +23,25 @@ import numpy as np  # noqa: E402
 
 MODELS = ("nominal", "friction_unmodelled", "identified")
 DECISIONS = ("fixed", "adaptive", "sequential")
+TARGET_ERROR = 0.05
 
 
 def main(out: str, summaries: list[str]) -> None:
-    cells = [c for s in summaries for c in json.loads(Path(s).read_text())["cells"]]
+    cells = [
+        c
+        for s in summaries
+        for c in json.loads(Path(s).read_text())["cells"]
+        if abs(c["model_error"] - TARGET_ERROR) < 1e-12 and c["plant_friction"] == "published"
+    ]
     arms = sorted({c["robot"] for c in cells}, key=lambda a: (a != "paper5", a))
-    fig, axes = plt.subplots(2, len(arms), figsize=(4.8 * len(arms), 6.0), squeeze=False,
+    fig, axes = plt.subplots(3, len(arms), figsize=(4.8 * len(arms), 8.4), squeeze=False,
                              constrained_layout=True, sharey=True)  # fmt: skip
     width = 0.26
     for col, arm in enumerate(arms):
         for row, (key, target, label) in enumerate(
             (
-                ("detection_probability", 0.97, "detection probability"),
+                ("detection_probability", 0.97, "detection probability (all modes)"),
+                ("detection_probability_detectable", 0.97, "detection (detectable modes)"),
                 ("isolation_accuracy", 0.95, "isolation (class and joint, isolable)"),
             )
         ):
