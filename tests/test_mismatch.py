@@ -460,7 +460,8 @@ def test_isolable_modes_by_their_predicted_signatures(paper5):
 
 
 def test_detectable_modes_by_their_predicted_signatures(paper5):
-    """A mode is structurally detectable when its predicted signature is not empty. paper5's
+    """A mode is structurally detectable when its predicted signature from the onset to the
+    end of the run is not empty. paper5's
     joint 1 (a vertical axis) carries no torque at rest, so losing 70 % of its drive's
     effectiveness there changes nothing a residual can see; during the motion it does; its
     elbow, holding against gravity, answers at rest too."""
@@ -478,9 +479,11 @@ def test_detectable_modes_by_their_predicted_signatures(paper5):
         ("actuator_torque", 1, 5.0, 3.0),
     ]
     runs = [{"fault_model": k, "joint": j, "value": v, "onset": t} for k, j, v, t in modes]
-    sigs = predicted_signatures(setup, thr, runs)
-    dete = detectable_modes(setup, thr, runs)
+    sigs = predicted_signatures(setup, thr, runs, horizon=5.0)
+    dete = detectable_modes(setup, thr, runs, horizon=5.0)
     assert dete == {m for m in modes if any(sigs[m])}
+    # over the rest of the run, not 20 ms: a slow answer still counts
+    assert dete >= {m for m, s in predicted_signatures(setup, thr, runs).items() if any(s)}
     assert dete == {
         ("actuator_effectiveness", 1, 0.3, 0.3),
         ("actuator_effectiveness", 2, 0.3, 3.0),

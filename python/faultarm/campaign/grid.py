@@ -47,7 +47,7 @@ from faultarm.campaign.result import CampaignResult, _jsonable
 from faultarm.campaign.spec import GRID_KEYS, CampaignSpec
 from faultarm.errors import ScenarioError
 from faultarm.faults import fault_class
-from faultarm.fdi import FDISetup, Thresholds, structural_signatures
+from faultarm.fdi import FDISetup, Thresholds, onset_state, structural_signatures
 from faultarm.robot import Robot
 from faultarm.simulation import SimulationResult
 from faultarm.tomlfile import FileContext, KeyProblem, check, read_text
@@ -236,12 +236,17 @@ def _has_coulomb(robot: Robot) -> bool:
 
 
 def predicted_signatures(
-    setup: FDISetup, thresholds: Thresholds, runs: Sequence[Mapping[str, Any]]
+    setup: FDISetup,
+    thresholds: Thresholds,
+    runs: Sequence[Mapping[str, Any]],
+    *,
+    horizon: float | None = None,
 ) -> dict[tuple[str, int, float, float], tuple[bool, ...]]:
     """The predicted signature of each failure mode (fault model, joint, magnitude, onset) of
-    ``runs`` at its onset: which channels' predicted peak over ``ISOLABILITY_WINDOW``
+    ``runs`` at its onset: which channels' predicted peak exceeds its threshold
     (:func:`~faultarm.fdi.structural_signatures`, the generators linearized at the fault-free
-    closed loop's state at the onset) exceeds its threshold."""
+    closed loop's state at the onset). The peak is taken over ``ISOLABILITY_WINDOW`` (20 ms)
+    after the onset, or, given the runs' length ``horizon`` (s), over the rest of the run."""
     modes = sorted(
         {
             (r["fault_model"], int(r["joint"]), float(r["value"]), float(r["onset"]))
@@ -249,16 +254,19 @@ def predicted_signatures(
             if r["fault_model"] != "none"
         }
     )
+    states = {t: onset_state(setup, t) for t in sorted({m[3] for m in modes})}
     sigs: dict[tuple[str, int, float, float], tuple[bool, ...]] = {}
     for kind, j, v, onset in modes:
+        window = ISOLABILITY_WINDOW if horizon is None else max(horizon - onset, ISOLABILITY_WINDOW)
         table = structural_signatures(
             setup,
             thresholds,
             onset=onset,
-            window=ISOLABILITY_WINDOW,
+            window=window,
             kinds=[kind],
             joints=[j],
             magnitudes={kind: v},
+            state=states[onset],
         )
         sigs[(kind, j, v, onset)] = tuple(bool(x) for x in table.signature()[0])
     return sigs
@@ -269,14 +277,20 @@ def detectable_modes(
     thresholds: Thresholds,
     runs: Sequence[Mapping[str, Any]],
     *,
+    horizon: float,
     signatures: Mapping[tuple, tuple[bool, ...]] | None = None,
 ) -> set[tuple[str, int, float, float]]:
-    """The failure modes of ``runs`` that are structurally detectable: their predicted
-    signature at the onset (:func:`predicted_signatures`) is not empty, some channel's
-    predicted peak exceeds its threshold. A fault whose equivalent input is nil at its onset
-    (a loss of effectiveness of a joint that carries no torque, a jam or a stuck encoder at
-    rest) is not: no residual answers it. ``signatures``: computed already."""
-    sigs = predicted_signatures(setup, thresholds, runs) if signatures is None else signatures
+    """The failure modes of ``runs`` that are structurally detectable: some channel's
+    predicted response from the onset to the end of the run (``horizon``, the runs' length in
+    s; :func:`predicted_signatures`) exceeds its threshold. A fault whose equivalent input is
+    nil or below every threshold at its onset (a loss of effectiveness of a joint that carries
+    almost no torque there, a jam or a stuck encoder at rest) is not: no residual answers
+    it. ``signatures``: :func:`predicted_signatures` with that horizon, computed already."""
+    sigs = (
+        predicted_signatures(setup, thresholds, runs, horizon=horizon)
+        if signatures is None
+        else signatures
+    )
     return {m for m, s in sigs.items() if any(s)}
 
 
@@ -288,7 +302,7 @@ def isolable_modes(
     signatures: Mapping[tuple, tuple[bool, ...]] | None = None,
 ) -> set[tuple[str, int, float, float]]:
     """The failure modes (fault model, joint, magnitude, onset) of ``runs`` that are
-    structurally isolable: at its onset, the mode's predicted signature
+    structurally isolable: at its onset, the mode's predicted signature over 20 ms
     (:func:`predicted_signatures`) is not empty and differs from the predicted signature of
     every mode of another class or joint at that onset, so that class and joint follow from
     which channels answer (modes of the same class and joint may share one).
@@ -674,7 +688,7 @@ def _exact_structure(
         and cell.residual_model == "nominal"
         and (cell.plant_friction == "none" or not _has_coulomb(nominal))
     ):
-        return _structure(setup, result.thresholds, result.runs)
+        return _structure(setup, result.thresholds, result.runs, result.spec.duration)
     from faultarm.fdi import calibrate_thresholds
 
     exact = GridCell(cell.robot, 0.0, "none", "nominal", "fixed")
@@ -688,14 +702,15 @@ def _exact_structure(
         margin=spec.margin,
         floors=spec.floors,
     )
-    return _structure(setup0, thr, result.runs)
+    return _structure(setup0, thr, result.runs, result.spec.duration)
 
 
-def _structure(setup: FDISetup, thr: Thresholds, runs) -> tuple[set[tuple], set[tuple]]:
-    sigs = predicted_signatures(setup, thr, runs)
+def _structure(
+    setup: FDISetup, thr: Thresholds, runs, horizon: float
+) -> tuple[set[tuple], set[tuple]]:
     return (
-        isolable_modes(setup, thr, runs, signatures=sigs),
-        detectable_modes(setup, thr, runs, signatures=sigs),
+        isolable_modes(setup, thr, runs),
+        detectable_modes(setup, thr, runs, horizon=horizon),
     )
 
 
