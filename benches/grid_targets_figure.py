@@ -58,11 +58,12 @@ def main(out: str, summaries: list[str]) -> None:
                 ax.bar(np.arange(len(MODELS)) + (k - 1) * width, vals, width, label=dn)
             ax.axhline(target, color="k", ls="--", lw=1)
             ax.set_xticks(np.arange(len(MODELS)), [m.replace("_", "\n") for m in MODELS])
-            ax.set_ylim(0.5, 1.0)
+            ax.set_ylim(0.5, 1.02)
             ax.set_ylabel(label)
             ax.set_title(f"{arm}: 5 % error, published friction", fontsize=9)
             ax.grid(True, axis="y", alpha=0.3)
-    axes[0][0].legend(fontsize=8, title="decision", loc="lower left")
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, title="decision", loc="outside lower center", ncol=3, fontsize=8)
     fig.savefig(out, dpi=110)
 
 
