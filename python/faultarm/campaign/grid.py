@@ -284,8 +284,11 @@ def detectable_modes(
     predicted response from the onset to the end of the run (``horizon``, the runs' length in
     s; :func:`predicted_signatures`) exceeds its threshold. A fault whose equivalent input is
     nil or below every threshold at its onset (a loss of effectiveness of a joint that carries
-    almost no torque there, a jam or a stuck encoder at rest) is not: no residual answers
-    it. ``signatures``: :func:`predicted_signatures` with that horizon, computed already."""
+    almost no torque there, a jam or a stuck encoder at rest) is not: in the linearized
+    generators no residual answers it. The prediction holds the equivalent input constant
+    after the onset, so motion after it can still bring such a mode to an alarm, and a
+    feedback that makes up a lost torque can keep a detectable one from it.
+    ``signatures``: :func:`predicted_signatures` with that horizon, computed already."""
     sigs = (
         predicted_signatures(setup, thresholds, runs, horizon=horizon)
         if signatures is None
