@@ -427,8 +427,12 @@ def test_isolable_modes_by_their_predicted_signatures(paper5):
     """A mode is isolable when its predicted signature is not empty and differs from those of
     the modes of another class or joint: a jam at rest (no motion, no signature) is not; a
     torque on joint 1 is; a mode whose signature another class or joint shares is not."""
-    from faultarm.campaign.grid import ISOLABILITY_WINDOW, isolable_modes
-    from faultarm.fdi import calibrate_thresholds, structural_signatures
+    from faultarm.fdi import (
+        ISOLABILITY_WINDOW,
+        calibrate_thresholds,
+        isolable_modes,
+        structural_signatures,
+    )
 
     setup = FDISetup.default(paper5)
     thr = calibrate_thresholds(setup, n_runs=2)
@@ -465,8 +469,7 @@ def test_detectable_modes_by_their_predicted_signatures(paper5):
     joint 1 (a vertical axis) carries no torque at rest, so losing 70 % of its drive's
     effectiveness there changes nothing a residual can see; during the motion it does; its
     elbow, holding against gravity, answers at rest too."""
-    from faultarm.campaign.grid import detectable_modes, predicted_signatures
-    from faultarm.fdi import calibrate_thresholds
+    from faultarm.fdi import calibrate_thresholds, detectable_modes, predicted_signatures
     from faultarm.fdi.setup import onset_state
 
     setup = FDISetup.default(paper5)

@@ -23,8 +23,8 @@ mismatch (:class:`faultarm.variants.Mismatch`):
   ``DecisionRule`` by name) overrides one.
 
 Per cell: detection probability, over every faulty run and over the structurally detectable
-failure modes (:func:`detectable_modes`), isolation accuracy (class and joint) over the
-structurally isolable ones (:func:`isolable_modes`), false alarms per hour of fault-free
+failure modes (:func:`~faultarm.fdi.detectable_modes`), isolation accuracy (class and joint) over the
+structurally isolable ones (:func:`~faultarm.fdi.isolable_modes`), false alarms per hour of fault-free
 operation, median and 95th-percentile delay, the ROC curve (threshold scale), and the cost.
 The target cells (model error ``target_error``, plant friction ``published``) run
 ``target_fault_free_hours`` of fault-free operation. ``docs/mismatch.md`` describes it.
@@ -47,7 +47,7 @@ from faultarm.campaign.result import CampaignResult, _jsonable
 from faultarm.campaign.spec import GRID_KEYS, CampaignSpec
 from faultarm.errors import ScenarioError
 from faultarm.faults import fault_class
-from faultarm.fdi import FDISetup, Thresholds, onset_state, structural_signatures
+from faultarm.fdi import FDISetup, Thresholds, detectable_modes, isolable_modes
 from faultarm.robot import Robot
 from faultarm.simulation import SimulationResult
 from faultarm.tomlfile import FileContext, KeyProblem, check, read_text
@@ -58,9 +58,6 @@ __all__ = [
     "GridCell",
     "GridResult",
     "run_grid",
-    "predicted_signatures",
-    "detectable_modes",
-    "isolable_modes",
     "cell_metrics",
     "fault_free_data",
     "excitation_data",
@@ -76,10 +73,6 @@ __all__ = [
 Identify = Callable[[Robot, list[SimulationResult]], "Robot | tuple[Robot, str]"]
 
 _GRID: dict[str, Any] = {k.name: k for k in GRID_KEYS}
-
-#: The window (s) over which a mode's structural signature is predicted (that of
-#: :func:`~faultarm.fdi.structural_signatures`' default): the channels that answer within it.
-ISOLABILITY_WINDOW = 0.02
 
 
 @dataclass(frozen=True)
@@ -233,92 +226,6 @@ class GridCell:
 
 def _has_coulomb(robot: Robot) -> bool:
     return bool(np.any(np.asarray(robot.motors.coulomb_friction) != 0))
-
-
-def predicted_signatures(
-    setup: FDISetup,
-    thresholds: Thresholds,
-    runs: Sequence[Mapping[str, Any]],
-    *,
-    horizon: float | None = None,
-) -> dict[tuple[str, int, float, float], tuple[bool, ...]]:
-    """The predicted signature of each failure mode (fault model, joint, magnitude, onset) of
-    ``runs`` at its onset: which channels' predicted peak exceeds its threshold
-    (:func:`~faultarm.fdi.structural_signatures`, the generators linearized at the fault-free
-    closed loop's state at the onset). The peak is taken over ``ISOLABILITY_WINDOW`` (20 ms)
-    after the onset, or, given the runs' length ``horizon`` (s), over the rest of the run."""
-    modes = sorted(
-        {
-            (r["fault_model"], int(r["joint"]), float(r["value"]), float(r["onset"]))
-            for r in runs
-            if r["fault_model"] != "none"
-        }
-    )
-    states = {t: onset_state(setup, t) for t in sorted({m[3] for m in modes})}
-    sigs: dict[tuple[str, int, float, float], tuple[bool, ...]] = {}
-    for kind, j, v, onset in modes:
-        window = ISOLABILITY_WINDOW if horizon is None else max(horizon - onset, ISOLABILITY_WINDOW)
-        table = structural_signatures(
-            setup,
-            thresholds,
-            onset=onset,
-            window=window,
-            kinds=[kind],
-            joints=[j],
-            magnitudes={kind: v},
-            state=states[onset],
-        )
-        sigs[(kind, j, v, onset)] = tuple(bool(x) for x in table.signature()[0])
-    return sigs
-
-
-def detectable_modes(
-    setup: FDISetup,
-    thresholds: Thresholds,
-    runs: Sequence[Mapping[str, Any]],
-    *,
-    horizon: float,
-    signatures: Mapping[tuple, tuple[bool, ...]] | None = None,
-) -> set[tuple[str, int, float, float]]:
-    """The failure modes of ``runs`` that are structurally detectable: some channel's
-    predicted response from the onset to the end of the run (``horizon``, the runs' length in
-    s; :func:`predicted_signatures`) exceeds its threshold. A fault whose equivalent input is
-    nil or below every threshold at its onset (a loss of effectiveness of a joint that carries
-    almost no torque there, a jam or a stuck encoder at rest) is not: in the linearized
-    generators no residual answers it. The prediction holds the equivalent input constant
-    after the onset, so motion after it can still bring such a mode to an alarm, and a
-    feedback that makes up a lost torque can keep a detectable one from it.
-    ``signatures``: :func:`predicted_signatures` with that horizon, computed already."""
-    sigs = (
-        predicted_signatures(setup, thresholds, runs, horizon=horizon)
-        if signatures is None
-        else signatures
-    )
-    return {m for m, s in sigs.items() if any(s)}
-
-
-def isolable_modes(
-    setup: FDISetup,
-    thresholds: Thresholds,
-    runs: Sequence[Mapping[str, Any]],
-    *,
-    signatures: Mapping[tuple, tuple[bool, ...]] | None = None,
-) -> set[tuple[str, int, float, float]]:
-    """The failure modes (fault model, joint, magnitude, onset) of ``runs`` that are
-    structurally isolable: at its onset, the mode's predicted signature over 20 ms
-    (:func:`predicted_signatures`) is not empty and differs from the predicted signature of
-    every mode of another class or joint at that onset, so that class and joint follow from
-    which channels answer (modes of the same class and joint may share one).
-    ``signatures``: computed already."""
-    sigs = predicted_signatures(setup, thresholds, runs) if signatures is None else signatures
-    out: set[tuple[str, int, float, float]] = set()
-    for m, s in sigs.items():
-        who = (fault_class(m[0]), m[1])
-        if any(s) and all(
-            s != t for mm, t in sigs.items() if mm[3] == m[3] and (fault_class(mm[0]), mm[1]) != who
-        ):
-            out.add(m)
-    return out
 
 
 def _percentile(x: Sequence[float], q: float) -> float:

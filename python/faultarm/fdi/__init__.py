@@ -23,7 +23,15 @@ Joints are 1-based in every public function, as in the paper.
 from faultarm.faults import FAULT_MODELS, expected_isolation, fault_class
 from faultarm.fdi.isolation import isolation_table, summary_events
 from faultarm.fdi.setup import FDISetup, OnsetState, nominal_fault, onset_state, perturbed_robot
-from faultarm.fdi.signatures import SignatureTable, simulated_signatures, structural_signatures
+from faultarm.fdi.signatures import (
+    ISOLABILITY_WINDOW,
+    SignatureTable,
+    detectable_modes,
+    isolable_modes,
+    predicted_signatures,
+    simulated_signatures,
+    structural_signatures,
+)
 from faultarm.fdi.thresholds import (
     DETECTION_FAMILIES,
     PAPER5_THRESHOLDS,
@@ -72,6 +80,10 @@ __all__ = [
     "SignatureTable",
     "structural_signatures",
     "simulated_signatures",
+    "predicted_signatures",
+    "detectable_modes",
+    "isolable_modes",
+    "ISOLABILITY_WINDOW",
     "onset_state",
     "isolation_table",
     "summary_events",

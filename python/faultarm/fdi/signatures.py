@@ -24,6 +24,12 @@ followed by the constraint torque. Faults that need motion (stuck encoder, jam) 
 command (loss of effectiveness) are invisible at rest. Every fault model of the registry
 (:data:`faultarm.faults.FAULT_MODELS`) has its equivalent input in :data:`EQUIVALENT_INPUT`.
 
+From the predicted signatures (:func:`predicted_signatures`), a failure mode is structurally
+detectable (:func:`detectable_modes`) when some channel answers before the run ends, and
+structurally isolable (:func:`isolable_modes`) when its signature within 20 ms is not empty
+and differs from every other class's or joint's at that onset: the sets over which the
+mismatch grid and the assessment count detection and isolation.
+
 The bank's inertial form (``Residuals.bank_inertial``, the default with a robot) changes the
 bank's column: observer k's slow joint follows its own row of the dynamics, so a torque f on j
 reaches bank channel j alone, as f / M_jj / ω_s² (a jam as λ / M_jj), and a sensor fault on j
@@ -40,7 +46,7 @@ from typing import Any
 
 import numpy as np
 
-from faultarm.faults import FAULT_MODELS, Fault
+from faultarm.faults import FAULT_MODELS, Fault, fault_class
 from faultarm.fdi.setup import FDISetup, OnsetState, onset_state
 from faultarm.fdi.thresholds import DETECTION_FAMILIES, Thresholds
 
@@ -301,3 +307,94 @@ def simulated_signatures(
         for c, (fam, ch) in enumerate(cols):
             ratio[i, c] = o["peak_after"][fam][ch - 1] / thresholds.values[fam][ch - 1]
     return SignatureTable(tuple(rows), cols, ratio, float(onset), float(window), "simulation")
+
+
+#: The window (s) over which a mode's structural signature is predicted (that of
+#: :func:`~faultarm.fdi.structural_signatures`' default): the channels that answer within it.
+ISOLABILITY_WINDOW = 0.02
+
+
+def predicted_signatures(
+    setup: FDISetup,
+    thresholds: Thresholds,
+    runs: Sequence[Mapping[str, Any]],
+    *,
+    horizon: float | None = None,
+) -> dict[tuple[str, int, float, float], tuple[bool, ...]]:
+    """The predicted signature of each failure mode (fault model, joint, magnitude, onset) of
+    ``runs`` at its onset: which channels' predicted peak exceeds its threshold
+    (:func:`~faultarm.fdi.structural_signatures`, the generators linearized at the fault-free
+    closed loop's state at the onset). The peak is taken over ``ISOLABILITY_WINDOW`` (20 ms)
+    after the onset, or, given the runs' length ``horizon`` (s), over the rest of the run."""
+    modes = sorted(
+        {
+            (r["fault_model"], int(r["joint"]), float(r["value"]), float(r["onset"]))
+            for r in runs
+            if r["fault_model"] != "none"
+        }
+    )
+    states = {t: onset_state(setup, t) for t in sorted({m[3] for m in modes})}
+    sigs: dict[tuple[str, int, float, float], tuple[bool, ...]] = {}
+    for kind, j, v, onset in modes:
+        window = ISOLABILITY_WINDOW if horizon is None else max(horizon - onset, ISOLABILITY_WINDOW)
+        table = structural_signatures(
+            setup,
+            thresholds,
+            onset=onset,
+            window=window,
+            kinds=[kind],
+            joints=[j],
+            magnitudes={kind: v},
+            state=states[onset],
+        )
+        sigs[(kind, j, v, onset)] = tuple(bool(x) for x in table.signature()[0])
+    return sigs
+
+
+def detectable_modes(
+    setup: FDISetup,
+    thresholds: Thresholds,
+    runs: Sequence[Mapping[str, Any]],
+    *,
+    horizon: float,
+    signatures: Mapping[tuple, tuple[bool, ...]] | None = None,
+) -> set[tuple[str, int, float, float]]:
+    """The failure modes of ``runs`` that are structurally detectable: some channel's
+    predicted response from the onset to the end of the run (``horizon``, the runs' length in
+    s; :func:`predicted_signatures`) exceeds its threshold. A fault whose equivalent input is
+    nil or below every threshold at its onset (a loss of effectiveness of a joint that carries
+    almost no torque there, a jam or a stuck encoder at rest) is not: in the linearized
+    generators no residual answers it. The prediction holds the equivalent input constant
+    after the onset, so motion after it can still bring such a mode to an alarm, and a
+    feedback that makes up a lost torque can keep a detectable one from it.
+    ``signatures``: :func:`predicted_signatures` with that horizon, computed already."""
+    sigs = (
+        predicted_signatures(setup, thresholds, runs, horizon=horizon)
+        if signatures is None
+        else signatures
+    )
+    return {m for m, s in sigs.items() if any(s)}
+
+
+def isolable_modes(
+    setup: FDISetup,
+    thresholds: Thresholds,
+    runs: Sequence[Mapping[str, Any]],
+    *,
+    signatures: Mapping[tuple, tuple[bool, ...]] | None = None,
+) -> set[tuple[str, int, float, float]]:
+    """The failure modes (fault model, joint, magnitude, onset) of ``runs`` that are
+    structurally isolable: at its onset, the mode's predicted signature over 20 ms
+    (:func:`predicted_signatures`) is not empty and differs from the predicted signature of
+    every mode of another class or joint at that onset, so that class and joint follow from
+    which channels answer (modes of the same class and joint may share one).
+    ``signatures``: computed already."""
+    sigs = predicted_signatures(setup, thresholds, runs) if signatures is None else signatures
+    out: set[tuple[str, int, float, float]] = set()
+    for m, s in sigs.items():
+        who = (fault_class(m[0]), m[1])
+        if any(s) and all(
+            s != t for mm, t in sigs.items() if mm[3] == m[3] and (fault_class(mm[0]), mm[1]) != who
+        ):
+            out.add(m)
+    return out
