@@ -96,6 +96,27 @@ def test_campaign_numbers_are_the_campaigns_own_records(assessed):
                 float(np.median([r["delay_s"] for r in det])), abs=0
             )
         assert row["masked"] == sum(r["outcome"] == "masked" for r in runs)
+    # detection over the structurally detectable modes: the modes from the prediction, the
+    # counts from the runs
+    from faultarm.fdi import detectable_modes
+
+    setup = run.campaign.spec.setup()
+    dete = detectable_modes(
+        setup, run.campaign.thresholds, run.campaign.runs, horizon=run.campaign.spec.duration
+    )
+    d = c["structurally_detectable"]
+
+    def mode(r):
+        return (r["fault_model"], r["joint"], r["value"], r["onset"])
+
+    rows = [r for r in run.campaign.faulty_runs if mode(r) in dete]
+    assert d["modes"] == len(dete) and d["runs"] == len(rows)
+    assert d["detected"] == sum(r["outcome"] == "detected" for r in rows)
+    assert d["missed"] == sum(r["outcome"] == "missed" for r in rows)
+    listed = {
+        (m["fault_model"], m["joint"], m["magnitude"], m["onset_s"]) for m in d["not_detectable"]
+    }
+    assert listed == {mode(r) for r in run.campaign.faulty_runs} - dete
     free = run.campaign.fault_free_runs
     assert c["fault_free_runs"] == len(free) == SMALL["fault_free_runs"]
     assert c["overall"]["false_alarms"] == sum(r["false_alarm"] for r in run.campaign.runs)

@@ -34,6 +34,23 @@ FIGURES: tuple[str, ...] = (
 )
 
 
+def _detectable_text(c: dict) -> str:
+    """The detection over the structurally detectable modes, and the modes that are not."""
+    d = c.get("structurally_detectable")
+    if not d or d["detection_probability"] is None:
+        return ""
+    n = d["detected"] + d["missed"]
+    out = f" ({_f(d['detection_probability'])}, {d['detected']}/{n}, over the {d['modes']} "
+    out += "structurally detectable modes"
+    if d["not_detectable"]:
+        names = "; ".join(
+            f"{m['fault_model']} on joint {m['joint']} at {m['onset_s']:g} s"
+            for m in d["not_detectable"]
+        )
+        out += f"; predicted undetectable (no residual answers it in the linearized generators): {names}"
+    return out + ")"
+
+
 def locked_joint_figure(run: Assessment):
     """The locked-joint table as a figure: per locked joint, the position error (mm) and the
     orientation error (deg) of the best configuration for the operating pose, and the table."""
@@ -214,7 +231,8 @@ def sections(run: Assessment) -> list[tuple]:
         f"Every fault model on every joint at its nominal magnitude, {c['repeats']} noise "
         f"realisations each, onsets {', '.join(f'{k} {v[0]:g} s' for k, v in c['onsets_s'].items())}; "
         f"{c['faulty_runs']} faulty and {c['fault_free_runs']} fault-free runs of "
-        f"{c['run_length_s']:g} s. Detection probability {_f(o['detection_probability'])}, "
+        f"{c['run_length_s']:g} s. Detection probability {_f(o['detection_probability'])}"
+        f"{_detectable_text(c)}, "
         f"isolation accuracy {_f(o['isolation_accuracy'])} (class and joint), median delay "
         f"{_f(1000 * o['delay_median_s'] if o['delay_median_s'] is not None else None, '.1f')} ms, "
         f"{o['false_alarms']} false alarms in {o['fault_free_hours'] * 3600:.0f} s of fault-free "

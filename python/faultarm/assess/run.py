@@ -41,7 +41,7 @@ from faultarm.assess.summary import build_summary
 from faultarm.campaign import CampaignResult, CampaignSpec, run_campaign
 from faultarm.design import Design, settling_time
 from faultarm.faults import FAULT_MODELS
-from faultarm.fdi import Thresholds
+from faultarm.fdi import Thresholds, detectable_modes
 from faultarm.robot import EMBEDDED, Robot
 from faultarm.simulation import SimulationResult
 
@@ -391,6 +391,7 @@ def run_assessment(
         setup = spec.setup()
     t_setup = time.perf_counter()
     result = run_campaign(spec, progress=progress, setup=setup)
+    detectable = detectable_modes(setup, result.thresholds, result.runs, horizon=spec.duration)
     t_campaign = time.perf_counter()
     loop = setup.closed_loop(
         seed=seed + 1,
@@ -409,7 +410,18 @@ def run_assessment(
     }
     settle = settling_time(fault_free.t, fault_free.q, op.q)
     summary = build_summary(
-        robot, op, q_start, start_name, setup.design, result, fault_free, settle, locked, red, wall
+        robot,
+        op,
+        q_start,
+        start_name,
+        setup.design,
+        result,
+        fault_free,
+        settle,
+        locked,
+        red,
+        wall,
+        detectable=detectable,
     )
     return Assessment(
         robot=robot,

@@ -56,8 +56,35 @@ def operating_point_summary(robot, op: OperatingPose) -> dict[str, Any]:
     return out
 
 
-def campaign_summary(result) -> dict[str, Any]:
-    """summary.json ``campaign``: the spec's sizes, the pooled numbers and the cells."""
+def detectable_summary(result, detectable: set[tuple]) -> dict[str, Any]:
+    """summary.json ``campaign.structurally_detectable``: detection counted over the faulty runs
+    of the structurally detectable modes alone (:func:`faultarm.fdi.detectable_modes`), the
+    modes (fault model, joint, magnitude, onset) whose predicted response crosses a threshold
+    before the run ends. The other modes bound detection over every run: no residual answers
+    them in the linearized generators."""
+
+    def mode(r):
+        return (r["fault_model"], int(r["joint"]), float(r["value"]), float(r["onset"]))
+
+    rows = [r for r in result.faulty_runs if mode(r) in detectable]
+    det = sum(1 for r in rows if r["outcome"] == "detected")
+    missed = sum(1 for r in rows if r["outcome"] == "missed")
+    others = sorted({mode(r) for r in result.faulty_runs} - set(detectable))
+    return {
+        "modes": len(detectable),
+        "runs": len(rows),
+        "detected": det,
+        "missed": missed,
+        "detection_probability": det / (det + missed) if det + missed else math.nan,
+        "not_detectable": [
+            {"fault_model": k, "joint": j, "magnitude": v, "onset_s": t} for k, j, v, t in others
+        ],
+    }
+
+
+def campaign_summary(result, detectable: set[tuple] | None = None) -> dict[str, Any]:
+    """summary.json ``campaign``: the spec's sizes, the pooled numbers and the cells, and with
+    ``detectable`` (the structurally detectable modes) detection over those modes."""
     spec = result.spec
     s = result.summary()
     return {
@@ -74,6 +101,11 @@ def campaign_summary(result) -> dict[str, Any]:
         "confusion": s["confusion"],
         "digest": s["digest"],
         "wall_time_s": result.wall_time_s,
+        **(
+            {}
+            if detectable is None
+            else {"structurally_detectable": detectable_summary(result, detectable)}
+        ),
     }
 
 
@@ -119,7 +151,18 @@ def locked_summary(locked: tuple[LockedJoint, ...], healthy: dict) -> dict[str, 
 
 
 def build_summary(
-    robot, op, q_start, start_name, d, result, fault_free, settle, locked, red, wall
+    robot,
+    op,
+    q_start,
+    start_name,
+    d,
+    result,
+    fault_free,
+    settle,
+    locked,
+    red,
+    wall,
+    detectable: set[tuple] | None = None,
 ) -> dict[str, Any]:
     """The whole summary.json (JSON-able: NaN as None)."""
     thr = result.thresholds
@@ -134,7 +177,7 @@ def build_summary(
             "families": list(result.spec.families),
             **{k: v for k, v in thr.to_dict().items() if k != "values"},
         },
-        "campaign": campaign_summary(result),
+        "campaign": campaign_summary(result, detectable),
         "fault_free_run": {
             "seed_offset": 1,
             "detection": None if fault_free.detection is None else vars(fault_free.detection),
@@ -167,6 +210,18 @@ def _ms(x) -> str:
     return "—" if x is None else f"{1000 * x:.1f} ms"
 
 
+def _detection_text(c: dict) -> str:
+    o = c["overall"]
+    text = f"{o['detection_probability']:.2f}"
+    d = c.get("structurally_detectable")
+    if d and d["detection_probability"] is not None:
+        text += (
+            f"; {d['detection_probability']:.2f} ({d['detected']}/{d['detected'] + d['missed']}) "
+            f"over the {d['modes']} structurally detectable modes"
+        )
+    return text
+
+
 def summary_rows(s: dict) -> list[tuple[str, str]]:
     """The short summary table (printed by the command line, in the reports)."""
     op, c, lk = s["operating_point"], s["campaign"], s["locked_joints"]["table"]
@@ -190,7 +245,7 @@ def summary_rows(s: dict) -> list[tuple[str, str]]:
             f"{c['faulty_runs']} faulty runs ({len(c['onsets_s'])} fault models × {s['n']} joints × "
             f"{c['repeats']}), {c['fault_free_runs']} fault-free, runs of {c['run_length_s']:g} s",
         ),
-        ("detection probability", f"{o['detection_probability']:.2f}"),
+        ("detection probability", _detection_text(c)),
         ("isolation accuracy (class and joint)", f"{o['isolation_accuracy']:.2f}"),
         ("median / p95 detection delay", f"{_ms(o['delay_median_s'])} / {_ms(o['delay_p95_s'])}"),
         (
