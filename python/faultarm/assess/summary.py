@@ -18,6 +18,7 @@ import numpy as np
 
 from faultarm.assess.pose import matrix_rpy
 from faultarm.design import design_summary
+from faultarm.fdi import failure_mode
 from faultarm.output import nan_to_none
 
 if TYPE_CHECKING:
@@ -62,10 +63,7 @@ def detectable_summary(result, detectable: set[tuple]) -> dict[str, Any]:
     modes (fault model, joint, magnitude, onset) whose predicted response crosses a threshold
     before the run ends. The other modes bound detection over every run: no residual answers
     them in the linearized generators."""
-
-    def mode(r):
-        return (r["fault_model"], int(r["joint"]), float(r["value"]), float(r["onset"]))
-
+    mode = failure_mode
     rows = [r for r in result.faulty_runs if mode(r) in detectable]
     det = sum(1 for r in rows if r["outcome"] == "detected")
     missed = sum(1 for r in rows if r["outcome"] == "missed")

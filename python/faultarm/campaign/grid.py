@@ -47,7 +47,7 @@ from faultarm.campaign.result import CampaignResult, _jsonable
 from faultarm.campaign.spec import GRID_KEYS, CampaignSpec
 from faultarm.errors import ScenarioError
 from faultarm.faults import fault_class
-from faultarm.fdi import FDISetup, Thresholds, detectable_modes, isolable_modes
+from faultarm.fdi import FDISetup, Thresholds, detectable_modes, failure_mode, isolable_modes
 from faultarm.robot import Robot
 from faultarm.simulation import SimulationResult
 from faultarm.tomlfile import FileContext, KeyProblem, check, read_text
@@ -242,9 +242,7 @@ def cell_metrics(
     :meth:`CampaignResult.false_alarms`), median and 95th-percentile delay over the detected
     runs. Each a count over the campaign's run records."""
     faulty = result.faulty_runs
-
-    def mode(r):
-        return (r["fault_model"], int(r["joint"]), float(r["value"]), float(r["onset"]))
+    mode = failure_mode
 
     def pd(rows):
         det = sum(1 for r in rows if r["outcome"] == "detected")
@@ -459,12 +457,8 @@ class GridResult:
                     "residual_model": c.residual_model,
                     "decision": c.decision,
                     **{k: v for k, v in r.items() if not k.startswith("peak_")},
-                    "isolable": r["fault_model"] != "none"
-                    and (r["fault_model"], int(r["joint"]), float(r["value"]), float(r["onset"]))
-                    in iso,
-                    "detectable": r["fault_model"] != "none"
-                    and (r["fault_model"], int(r["joint"]), float(r["value"]), float(r["onset"]))
-                    in dete,
+                    "isolable": r["fault_model"] != "none" and failure_mode(r) in iso,
+                    "detectable": r["fault_model"] != "none" and failure_mode(r) in dete,
                 }
                 if w is None:
                     w = csv.DictWriter(buf, fieldnames=list(row), lineterminator="\n")
@@ -490,22 +484,15 @@ class GridResult:
         rows = []
         for c in self.cells:
             m = c.metrics
+            where = (
+                c.robot,
+                f"{100 * c.model_error:g} %",
+                c.plant_friction,
+                c.residual_model,
+                c.decision,
+            )
             if not m:
-                rows.append(
-                    (
-                        c.robot,
-                        f"{100 * c.model_error:g} %",
-                        c.plant_friction,
-                        c.residual_model,
-                        c.decision,
-                        "",
-                        "",
-                        "",
-                        "",
-                        "",
-                        c.status,
-                    )
-                )
+                rows.append((*where, *[""] * (len(head) - len(where) - 1), c.status))
                 continue
             fa = m["false_alarm_rate_per_h"]
             fa_text = (
@@ -515,11 +502,7 @@ class GridResult:
             )
             rows.append(
                 (
-                    c.robot,
-                    f"{100 * c.model_error:g} %",
-                    c.plant_friction,
-                    c.residual_model,
-                    c.decision,
+                    *where,
                     f"{m['detection_probability']:.2f} ({m['detected']}/"
                     f"{m['detected'] + m['missed']})",
                     f"{m['detection_probability_detectable']:.2f} ({m['detectable_detected']}/"

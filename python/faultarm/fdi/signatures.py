@@ -314,6 +314,12 @@ def simulated_signatures(
 ISOLABILITY_WINDOW = 0.02
 
 
+def failure_mode(run: Mapping[str, Any]) -> tuple[str, int, float, float]:
+    """A run record's failure mode: (fault model, joint 1..n, magnitude, onset in s), the key
+    of :func:`predicted_signatures`, :func:`detectable_modes` and :func:`isolable_modes`."""
+    return (run["fault_model"], int(run["joint"]), float(run["value"]), float(run["onset"]))
+
+
 def predicted_signatures(
     setup: FDISetup,
     thresholds: Thresholds,
@@ -326,13 +332,7 @@ def predicted_signatures(
     (:func:`~faultarm.fdi.structural_signatures`, the generators linearized at the fault-free
     closed loop's state at the onset). The peak is taken over ``ISOLABILITY_WINDOW`` (20 ms)
     after the onset, or, given the runs' length ``horizon`` (s), over the rest of the run."""
-    modes = sorted(
-        {
-            (r["fault_model"], int(r["joint"]), float(r["value"]), float(r["onset"]))
-            for r in runs
-            if r["fault_model"] != "none"
-        }
-    )
+    modes = sorted({failure_mode(r) for r in runs if r["fault_model"] != "none"})
     states = {t: onset_state(setup, t) for t in sorted({m[3] for m in modes})}
     sigs: dict[tuple[str, int, float, float], tuple[bool, ...]] = {}
     for kind, j, v, onset in modes:
