@@ -261,10 +261,11 @@ def test_cli_writes_the_folder_and_refuses_it_without_force(tmp_path, monkeypatc
     """The command line's folder is write_outputs' of the assessment it asked for (the
     computation is the library's, checked above: here the short paper5 run, reused)."""
     calls = []
+    run = small_run("paper5")  # before the patch: small_run calls assess.run_assessment
 
     def fake(robot, **kw):
         calls.append((robot, kw))
-        return small_run("paper5")
+        return run
 
     monkeypatch.setattr(assess, "run_assessment", fake)
     out = tmp_path / "out"
